@@ -1,0 +1,5 @@
+import sys
+
+from nesyctl.cli import main
+
+sys.exit(main())

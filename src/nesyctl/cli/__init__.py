@@ -1,0 +1,45 @@
+"""The `nesyctl` command: one module per sub-command, each with ``add_parser(subparsers)``.
+
+Errors a user can cause (``NesyctlError``, bad arguments) end in one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from nesyctl.errors import NesyctlError
+
+COMMANDS = ("train", "run", "parse", "eval_parse", "models", "reproduce", "report")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line instead of usage + message
+        self.exit(2, f"nesyctl: error: {message} (see `{self.prog} --help`)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="nesyctl", description="Neuro-symbolic control with local LLMs.")
+    subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name in COMMANDS:
+        importlib.import_module(f"nesyctl.cli.{name}").add_parser(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except NesyctlError as error:
+        print(f"nesyctl: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("nesyctl: interrupted; finished episodes are saved, run the same command again to resume",
+              file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

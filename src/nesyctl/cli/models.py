@@ -1,0 +1,42 @@
+"""``nesyctl models [--json]``: which language models are available, which is the default, and how to reach
+the servers (presets, addresses, options)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from nesyctl.llm.registry import list_models
+
+AVAILABILITY = {True: "yes", False: "no", None: "server"}
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("models", help="list language models, presets and their options",
+                                   description=__doc__)
+    parser.add_argument("--json", action="store_true", help="print the list as JSON")
+    parser.set_defaults(func=handler)
+
+
+def handler(args: argparse.Namespace) -> int:
+    infos = list_models()
+    if args.json:
+        print(json.dumps([info.as_dict() for info in infos], indent=2))
+        return 0
+    width = max(len(info.spec) for info in infos) + 2
+    print(f"{'spec':<{width}}{'kind':<10}{'available':<11}address / description")
+    for info in infos:
+        spec = info.spec + (" *" if info.default else "")
+        line = f"{spec:<{width}}{info.kind:<10}{AVAILABILITY[info.available]:<11}"
+        print(line + (f"{info.address}  " if info.address else "") + info.description)
+    print("\n* default model. Options (pass as --model-option NAME=VALUE where a command takes them):")
+    seen: set[tuple[str, ...]] = set()
+    for info in infos:
+        key = tuple(info.options)
+        if key in seen:
+            continue
+        seen.add(key)
+        print(f"  {info.kind} models:")
+        for name, description in info.options.items():
+            print(f"    {name:<16}{description}")
+    return 0

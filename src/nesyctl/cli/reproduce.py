@@ -1,0 +1,100 @@
+"""`nesyctl reproduce`: run the paper's sweep (methods x models x tasks x N episodes), then write its report.
+
+Results go to ``--out`` one line per finished episode; running the same command again resumes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON, PRESETS
+from nesyctl.errors import ConfigError
+from nesyctl.experiments.grid import (
+    DEFAULT_MODELS,
+    METHODS,
+    PAPER_EPISODES,
+    PAPER_METHODS,
+    PHRASINGS,
+    QUICK_EPISODES,
+    REPLANS,
+    SweepConfig,
+)
+from nesyctl.relations import RELATIONS
+
+ALL = "all"
+RUNS_DIR = Path("runs")
+EXIT_PARTIAL = 1  # some cells failed (model missing, server down); the rest is saved and reported
+
+
+def _csv(text: str) -> tuple[str, ...]:
+    return tuple(item.strip() for item in text.split(",") if item.strip())
+
+
+def _tasks(text: str) -> tuple[str, ...]:
+    return RELATIONS if text.strip() == ALL else _csv(text)
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "reproduce", help="run the paper's experiment grid and write its tables and figures",
+        description="Run methods x models x tasks x N episodes with shared start states, save every episode "
+                    "as it ends (re-run to resume), then write DIR/report/.")
+    parser.add_argument("--models", type=_csv, default=DEFAULT_MODELS,
+                        help="comma-separated model specs for the LLM methods (default "
+                             f"{','.join(DEFAULT_MODELS)}; e.g. ollama:mistral, openai:http://host:port/v1#model)")
+    parser.add_argument("--methods", type=_csv, default=PAPER_METHODS,
+                        help=f"comma-separated, from {','.join(METHODS)} (default {','.join(PAPER_METHODS)})")
+    parser.add_argument("--tasks", type=_tasks, default=RELATIONS,
+                        help=f"comma-separated relations or '{ALL}' (default {ALL})")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help=f"episodes per cell (default {PAPER_EPISODES}, the paper's N; "
+                             f"{QUICK_EPISODES} with --quick)")
+    parser.add_argument("--preset", choices=PRESETS, default="benchmark",
+                        help="start states: 'benchmark' (feasible, unsolved) or 'paper' (uniform)")
+    parser.add_argument("--phrasing", choices=PHRASINGS, default="canonical",
+                        help="'canonical' (the paper's sentences) or 'varied' (held-out paraphrases)")
+    parser.add_argument("--seed", type=int, default=0, help="base seed; episode i uses seed + i (default 0)")
+    parser.add_argument("--delta-max", type=float, default=DEFAULT_DELTA_MAX,
+                        help=f"action bound in px (default {DEFAULT_DELTA_MAX:g})")
+    parser.add_argument("--horizon", type=int, default=DEFAULT_HORIZON,
+                        help=f"steps per episode before truncation (default {DEFAULT_HORIZON})")
+    parser.add_argument("--replan", choices=REPLANS, default="every_step",
+                        help="when the LLM methods query the model (default every_step, as the paper)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="results folder (default runs/reproduce-<preset>-<phrasing>[-quick])")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"smoke run: {QUICK_EPISODES} episodes per cell unless --episodes is given")
+    parser.add_argument("--no-report", action="store_true", help="skip writing DIR/report/ at the end")
+    parser.set_defaults(func=handler)
+
+
+def config_from_args(args: argparse.Namespace) -> SweepConfig:
+    episodes = args.episodes
+    if episodes is None:
+        episodes = QUICK_EPISODES if args.quick else PAPER_EPISODES
+    return SweepConfig(models=tuple(args.models), methods=tuple(args.methods), relations=tuple(args.tasks),
+                       episodes=episodes, preset=args.preset, phrasing=args.phrasing, seed=args.seed,
+                       delta_max=args.delta_max, horizon=args.horizon, replan=args.replan)
+
+
+def default_out(args: argparse.Namespace) -> Path:
+    return RUNS_DIR / f"reproduce-{args.preset}-{args.phrasing}{'-quick' if args.quick else ''}"
+
+
+def handler(args: argparse.Namespace) -> int:
+    from nesyctl.experiments.report import write_report
+    from nesyctl.experiments.runner import run_sweep
+
+    config = config_from_args(args)
+    out = args.out or default_out(args)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file; pass a folder")
+    outcome = run_sweep(config, out, command_line=["nesyctl", *sys.argv[1:]], progress_stream=sys.stderr)
+    print(f"{outcome.ran} episodes run, {outcome.skipped} already saved, {len(outcome.failed_cells)} cells "
+          f"failed, {outcome.elapsed_s:.1f} s; results in {out}")
+    if not args.no_report:
+        files = write_report(out)
+        print(f"report: {files.index}")
+    return EXIT_PARTIAL if outcome.failed_cells else 0

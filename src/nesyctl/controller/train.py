@@ -1,0 +1,110 @@
+"""Supervised training of the delta controller on synthetic data (paper Eq. 24-26), seeded and deterministic.
+
+The loss is the paper's MSE (Eq. 24), taken where it is well posed: the paper compares the un-squashed f(u) with
+targets that can exceed delta_max; here the *bounded* output delta_max * tanh(f(u)) is compared with targets clipped
+to the bound (data.py), both in units of delta_max. The optional lambda term (Eq. 25) penalizes the bounded
+displacement magnitude.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+
+from nesyctl.controller.data import make_dataset
+from nesyctl.controller.model import ControllerConfig, DeltaController, encode
+from nesyctl.errors import ConfigError
+
+
+
+@dataclass
+class TrainConfig:
+    """Everything that determines the trained weights."""
+
+    samples: int = 200_000  # N of Eq. 20
+    epochs: int = 40
+    batch_size: int = 1024
+    learning_rate: float = 3e-3  # eta of Eq. 26, cosine-decayed to 1 % over training
+    regularization: float = 0.0  # lambda of Eq. 25
+    alpha: float = 1.0  # step-size factor of Eq. 21-23
+    near_goal_fraction: float = 0.5  # share of samples near the goal line (data.py)
+    seed: int = 0
+    threads: int = 1  # fixed so that float reductions, hence the weights, are the same on every machine
+
+    def __post_init__(self) -> None:
+        if self.samples < self.batch_size or self.batch_size < 1:
+            raise ConfigError(f"need samples >= batch_size >= 1, got {self.samples} and {self.batch_size}")
+        if not 0.0 < self.alpha <= 1.0:
+            raise ConfigError(f"alpha must be in (0, 1] (paper Eq. 21), got {self.alpha}")
+        if self.regularization < 0 or self.learning_rate <= 0 or self.epochs < 1:
+            raise ConfigError("regularization must be >= 0, learning_rate > 0 and epochs >= 1")
+
+
+@dataclass
+class TrainResult:
+    model: DeltaController
+    train_config: TrainConfig
+    final_loss: float
+    validation_mae_px: float  # mean absolute displacement error on fresh samples
+    seconds: float
+
+    def summary(self) -> dict:
+        return {"final_loss": self.final_loss, "validation_mae_px": self.validation_mae_px,
+                "seconds": round(self.seconds, 2), "train_config": asdict(self.train_config)}
+
+
+def train_controller(config: ControllerConfig, train_config: TrainConfig,
+                     on_epoch: Callable[[int, float], None] | None = None) -> TrainResult:
+    """Train f_theta with Adam (Eq. 26) on make_dataset(...); on_epoch(epoch, loss) reports progress."""
+    started = time.perf_counter()
+    previous_threads = torch.get_num_threads()
+    torch.set_num_threads(train_config.threads)
+    torch.manual_seed(train_config.seed)
+    try:
+        data = make_dataset(train_config.samples, train_config.seed, train_config.alpha, config.delta_max,
+                            config.margin, config.workspace_size,
+                            near_goal_fraction=train_config.near_goal_fraction)
+        inputs = torch.from_numpy(encode(data.states, data.relation_index, config))
+        targets = torch.from_numpy((data.targets / config.delta_max).astype(np.float32))
+        model = DeltaController(config)
+        optimizer = torch.optim.Adam(model.parameters(), lr=train_config.learning_rate)
+        steps_per_epoch = train_config.samples // train_config.batch_size
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(
+            optimizer, T_max=train_config.epochs * steps_per_epoch, eta_min=train_config.learning_rate * 0.01)
+        order_generator = torch.Generator().manual_seed(train_config.seed)
+        loss_value = float("nan")
+        for epoch in range(train_config.epochs):
+            order = torch.randperm(train_config.samples, generator=order_generator)
+            total = 0.0
+            for step in range(steps_per_epoch):
+                batch = order[step * train_config.batch_size:(step + 1) * train_config.batch_size]
+                bounded = torch.tanh(model.preactivation(inputs[batch]))  # (B, 2), displacement / delta_max
+                loss = torch.mean(torch.sum((bounded - targets[batch]) ** 2, dim=1))  # Eq. 24
+                if train_config.regularization:
+                    loss = loss + train_config.regularization * torch.mean(torch.sum(bounded**2, dim=1))  # Eq. 25
+                optimizer.zero_grad()
+                loss.backward()
+                optimizer.step()
+                schedule.step()
+                total += loss.item()
+            loss_value = total / steps_per_epoch
+            if on_epoch:
+                on_epoch(epoch, loss_value)
+        model.eval()
+        mae = validation_error(model, seed=train_config.seed + 1, alpha=train_config.alpha)
+    finally:
+        torch.set_num_threads(previous_threads)
+    return TrainResult(model, train_config, loss_value, mae, time.perf_counter() - started)
+
+
+@torch.no_grad()
+def validation_error(model: DeltaController, seed: int, alpha: float = 1.0, samples: int = 20_000) -> float:
+    """Mean absolute error in px between the controller's displacement and the clipped target."""
+    config = model.config
+    data = make_dataset(samples, seed, alpha, config.delta_max, config.margin, config.workspace_size)
+    predicted = model(torch.from_numpy(encode(data.states, data.relation_index, config))).double().numpy()
+    return float(np.mean(np.abs(predicted - data.targets)))

@@ -1,0 +1,23 @@
+"""Errors a user can cause. The CLI prints them as one line (the message names the problem and the fix)."""
+
+from __future__ import annotations
+
+
+class NesyctlError(Exception):
+    """Base class: a mistake in input, configuration or environment that the user can fix."""
+
+
+class ConfigError(NesyctlError, ValueError):
+    """A bad option or configuration value."""
+
+
+class CheckpointError(NesyctlError):
+    """A controller checkpoint that is missing, corrupt or does not match the configuration."""
+
+
+class ModelNotFoundError(NesyctlError):
+    """A model spec that names no available model, or a model file that is missing."""
+
+
+class BackendUnavailableError(NesyctlError):
+    """A language-model server that is down or stopped answering within its timeout."""

@@ -1,0 +1,183 @@
+"""In-process llama.cpp (llama-cpp-python) for any GGUF file, kept warm for the whole process.
+
+The symbolic layer calls the model at every control step with a long fixed few-shot prefix and a short
+changing suffix, so both paths here reuse what is already in the KV cache:
+
+* scoring (``Request.choices``): only the prompt tokens the KV cache does not hold yet are evaluated, together
+  with the choices' tokens, in one forward pass (:mod:`nesyctl.llm.llamacpp_scoring`). The result is the
+  summed log-probability of each choice's tokens.
+* generation: the prompt is passed as tokens, and llama-cpp-python's own prefix match keeps the shared part.
+
+Models are loaded once per process (a module cache keyed by file and load options) and shared by every
+backend object made for them; a lock serializes calls to one model.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field
+
+from nesyctl.errors import ConfigError, ModelNotFoundError
+from nesyctl.llm.base import Backend, Options, Request, Response, file_sha256, longest_common_prefix
+from nesyctl.llm.grammars import ROOT_RULE, schema_gbnf
+from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context
+from nesyctl.llm.templates import ChatRenderer
+
+INSTALL_HINT = "pip install 'llama-cpp-python[server]'"
+MIN_CONTEXT = 256
+DEFAULT_CONTEXT = 2048
+
+
+class LlamaCppOptions(Options):
+    """Load and scoring options for an in-process GGUF model."""
+
+    n_ctx: int = Field(DEFAULT_CONTEXT, ge=MIN_CONTEXT, description="context window in tokens")
+    n_threads: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1,
+                           description="threads for generation (default: all cores)")
+    n_threads_batch: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1,
+                                 description="threads for prompt evaluation (default: all cores)")
+    n_batch: int = Field(512, ge=8, description="tokens evaluated per llama.cpp batch")
+    score_mode: Literal["sum", "first_token"] = Field(
+        "sum", description="'sum': log-probability of all of a choice's tokens; 'first_token': of the first "
+        "token only, when the choices' first tokens differ (no choice tokens evaluated)")
+
+
+@dataclass
+class _LoadedModel:
+    """One llama.cpp model in memory, its scorer, and the lock that serializes their use."""
+
+    llm: Any
+    scorer: ChoiceScorer
+    lock: threading.Lock = field(default_factory=threading.Lock)
+    checked_grammars: set[str] = field(default_factory=set)
+
+
+_MODELS: dict[tuple[Any, ...], _LoadedModel] = {}
+_MODELS_LOCK = threading.Lock()
+
+
+def _import_llama_cpp() -> Any:
+    try:
+        import llama_cpp
+    except ImportError as error:
+        raise ModelNotFoundError(f"llama-cpp-python is not installed; {INSTALL_HINT}") from error
+    return llama_cpp
+
+
+def load_model(path: Path, options: LlamaCppOptions) -> _LoadedModel:
+    """The process-wide warm instance of the GGUF file at ``path`` for these load options."""
+    key = (str(path.resolve()), options.n_ctx, options.n_threads, options.n_threads_batch, options.n_batch)
+    with _MODELS_LOCK:
+        if key not in _MODELS:
+            llama_cpp = _import_llama_cpp()
+            try:
+                with multi_sequence_context(llama_cpp):
+                    llm = llama_cpp.Llama(
+                        model_path=str(path), n_ctx=options.n_ctx, n_threads=options.n_threads,
+                        n_threads_batch=options.n_threads_batch, n_batch=options.n_batch, verbose=False)
+            except ValueError as error:  # llama-cpp-python raises ValueError for unreadable model files
+                raise ModelNotFoundError(f"cannot load GGUF model {path}: {error}") from None
+            _MODELS[key] = _LoadedModel(llm=llm, scorer=ChoiceScorer(llm, llama_cpp))
+        return _MODELS[key]
+
+
+class LlamaCppBackend(Backend):
+    """A GGUF model run in this process by llama-cpp-python: grammar-constrained generation and scoring."""
+
+    supports_grammar = True
+    supports_scoring = True
+    options_class = LlamaCppOptions
+
+    def __init__(self, spec: str, path: str | Path, options: LlamaCppOptions, model_name: str | None = None,
+                 expected_sha256: str | None = None) -> None:
+        path = Path(path).expanduser()
+        if not path.is_file():
+            raise ModelNotFoundError(f"model file {path} does not exist (asked for {spec!r}); "
+                                     "pass gguf:PATH with the path of a .gguf file")
+        super().__init__(spec, model_name or path.stem, options)
+        self.path = path
+        self.expected_sha256 = expected_sha256
+        self.loaded = load_model(path, options)
+        self.renderer = ChatRenderer.for_model(self.loaded.llm)
+
+    # ---- the one method --------------------------------------------------------------------------------
+
+    def execute(self, request: Request) -> Response:
+        text = request.prompt if request.prompt is not None else self.renderer.render(request.messages or [])
+        with self.loaded.lock, self.timer() as clock:
+            tokens = self._tokenize(text)
+            if request.choices is not None:
+                response = self._score(text, tokens, request.choices)
+            else:
+                response = self._generate(tokens, request)
+        response.latency_ms = clock["ms"]
+        response.prompt_tokens = len(tokens)
+        return response
+
+    def describe(self) -> dict[str, Any]:
+        info = super().describe()
+        info.update(model_path=str(self.path), sha256=self.expected_sha256 or file_sha256(self.path))
+        return info
+
+    # ---- generation ----------------------------------------------------------------------------------
+
+    def _generate(self, tokens: list[int], request: Request) -> Response:
+        llm = self.loaded.llm
+        self._check_fits(len(tokens) + 1)
+        max_tokens = min(request.max_tokens, llm.n_ctx() - len(tokens))
+        cached = min(longest_common_prefix(llm._input_ids.tolist(), tokens), len(tokens) - 1)
+        grammar = None
+        if request.json_schema is not None:
+            grammar = self._grammar(schema_gbnf(request.json_schema))
+        elif request.grammar is not None:
+            grammar = self._grammar(request.grammar)
+        output = llm.create_completion(
+            prompt=tokens, max_tokens=max_tokens, temperature=request.temperature, seed=request.seed,
+            stop=list(request.stop), grammar=grammar, top_k=40, top_p=1.0, min_p=0.0, repeat_penalty=1.0)
+        choice = output["choices"][0]
+        return Response(text=choice["text"], finish_reason=choice.get("finish_reason"), cached_tokens=cached)
+
+    def _grammar(self, gbnf: str) -> Any:
+        """A LlamaGrammar for ``gbnf``, after checking that llama.cpp parses it (a bad one would crash)."""
+        llama_cpp = _import_llama_cpp()
+        if gbnf not in self.loaded.checked_grammars:
+            sampler = llama_cpp.llama_sampler_init_grammar(
+                self.loaded.llm._model.vocab, gbnf.encode("utf-8"), ROOT_RULE.encode("utf-8"))
+            if not sampler:
+                first_line = gbnf.strip().splitlines()[0] if gbnf.strip() else "(empty)"
+                raise ConfigError(f"llama.cpp cannot parse this GBNF grammar (starting {first_line[:60]!r}); "
+                                  f"it needs a {ROOT_RULE!r} rule and valid syntax")
+            llama_cpp.llama_sampler_free(sampler)
+            self.loaded.checked_grammars.add(gbnf)
+        return llama_cpp.LlamaGrammar.from_string(gbnf, verbose=False)
+
+    # ---- scoring ---------------------------------------------------------------------------------------
+
+    def _score(self, text: str, tokens: list[int], choices: Sequence[str]) -> Response:
+        continuations = [self._tokenize(text + choice) for choice in choices]
+        self._check_fits(max(len(full) for full in continuations) + sum(len(full) - len(tokens)
+                                                                        for full in continuations))
+        values, cached = self.loaded.scorer.score(tokens, continuations,
+                                                  first_token_only=self.options.score_mode == "first_token")
+        scores = dict(zip(choices, values, strict=True))
+        best = max(scores, key=scores.__getitem__)
+        return Response(text=best, choice_logprobs=scores, finish_reason="scored", cached_tokens=cached)
+
+    # ---- tokens ----------------------------------------------------------------------------------------
+
+    def _tokenize(self, text: str) -> list[int]:
+        """Tokens of ``text`` with the model's BOS rule (no second BOS when a chat template wrote one)."""
+        add_bos = not (self.renderer.bos_text and text.startswith(self.renderer.bos_text))
+        return self.loaded.llm.tokenize(text.encode("utf-8"), add_bos=add_bos, special=True)
+
+    def _check_fits(self, needed: int) -> None:
+        n_ctx = self.loaded.llm.n_ctx()
+        if needed > n_ctx:
+            raise ConfigError(f"prompt plus answer need {needed} tokens but {self.spec} has a {n_ctx}-token "
+                              f"context; pass the option n_ctx={2 * n_ctx} or shorten the prompt")

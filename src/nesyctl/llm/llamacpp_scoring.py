@@ -1,0 +1,177 @@
+"""Likelihood scoring of a few fixed continuations in llama.cpp, in one forward pass, reusing the KV cache.
+
+The symbolic layer asks, at every control step, "which of right_of / left_of / above / below / none follows
+this prompt?", with a long few-shot prefix that never changes and a short suffix that does. Scoring does:
+
+1. tokenize ``prompt + choice`` for each choice and take the longest token prefix ``P`` they all share with
+   the prompt (so a choice that merges with the prompt's last characters is still compared like with like);
+2. keep the part of ``P`` already in the KV cache (sequence 0) and evaluate only the rest;
+3. in the same ``llama_decode`` batch, evaluate each multi-token choice (minus its last token) in its own
+   KV sequence that shares ``P``'s cells (``llama_memory_seq_cp`` is free in a unified cache), with logits
+   at every position;
+4. score = log p(first token | P) + sum of log p(next token | ...), then drop the extra sequences.
+
+Choices of one token need no evaluation at all. The context must be made with several sequences and a
+unified KV cache (:func:`multi_sequence_context`); otherwise, or when a batch would be too large, the extra
+tokens are evaluated one choice at a time, which gives the same numbers.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+
+from nesyctl.llm.base import longest_common_prefix
+
+SCORING_SEQUENCES = 16  # KV sequences per context: sequence 0 for the prompt, the rest for choices
+MAIN_SEQUENCE = 0
+
+
+@contextlib.contextmanager
+def multi_sequence_context(llama_cpp: Any) -> Iterator[None]:
+    """While a ``Llama`` is constructed, make its context hold several sequences in a unified KV cache.
+
+    llama-cpp-python exposes neither setting, so its default-parameter factory is wrapped for the duration
+    (callers hold the model-loading lock).
+    """
+    module = llama_cpp.llama_cpp
+    original = module.llama_context_default_params
+
+    def with_sequences() -> Any:
+        params = original()
+        params.n_seq_max = SCORING_SEQUENCES
+        params.kv_unified = True
+        return params
+
+    module.llama_context_default_params = with_sequences
+    try:
+        yield
+    finally:
+        module.llama_context_default_params = original
+
+
+def log_softmax(logits: np.ndarray) -> np.ndarray:
+    """Natural-log probabilities from raw logits, in float64 for stable sums."""
+    shifted = logits.astype(np.float64) - float(np.max(logits))
+    return shifted - np.log(np.sum(np.exp(shifted)))
+
+
+class ChoiceScorer:
+    """Scores continuations of prompts on one loaded ``llama_cpp.Llama`` (not thread-safe: hold its lock)."""
+
+    def __init__(self, llm: Any, llama_cpp: Any) -> None:
+        self.llm = llm
+        self.api = llama_cpp
+        self.memory = llama_cpp.llama_get_memory(llm._ctx.ctx)
+        self.n_sequences = int(llama_cpp.llama_n_seq_max(llm._ctx.ctx))
+        self.prefix_key: tuple[int, ...] = ()  # the prefix whose next-token log-probs are memoized
+        self.prefix_logprobs: np.ndarray | None = None
+
+    def score(self, prompt_tokens: list[int], continuations: Sequence[list[int]],
+              first_token_only: bool = False) -> tuple[list[float], int]:
+        """Summed log-probs of each continuation's tokens after the shared prefix, and the cached count.
+
+        ``continuations`` are the tokens of ``prompt + choice``; with ``first_token_only`` (and distinct first
+        tokens) only each choice's first token is scored, which needs no evaluation of the choices.
+        """
+        shared = min([len(prompt_tokens)] + [longest_common_prefix(full, prompt_tokens)
+                                             for full in continuations])
+        if shared == 0:
+            raise ValueError("scoring needs a non-empty prompt (the model has no token to condition on)")
+        prefix = prompt_tokens[:shared]
+        suffixes = [full[shared:] for full in continuations]
+        distinct = len({suffix[0] for suffix in suffixes}) == len(suffixes)
+        extra = [] if first_token_only and distinct else [i for i, s in enumerate(suffixes) if len(s) > 1]
+        cached, first, rows = self._evaluate(prefix, [suffixes[i][:-1] for i in extra])
+        scores = [float(first[suffix[0]]) for suffix in suffixes]
+        for index, choice_rows in zip(extra, rows, strict=True):
+            targets = suffixes[index][1:]
+            scores[index] += sum(float(log_softmax(row)[token]) for row, token in zip(choice_rows, targets,
+                                                                                      strict=True))
+        return scores, cached
+
+    # ---- evaluation ----------------------------------------------------------------------------------
+
+    def _evaluate(self, prefix: list[int],
+                  branches: list[list[int]]) -> tuple[int, np.ndarray, list[np.ndarray]]:
+        """Bring sequence 0 to ``prefix`` and evaluate each branch after it; returns
+        (tokens reused from the cache, log-probs after the prefix, logits rows per branch)."""
+        llm = self.llm
+        cached = longest_common_prefix(llm._input_ids.tolist(), prefix)
+        memo_valid = cached == len(prefix) and self.prefix_key == tuple(prefix)
+        start = len(prefix) if memo_valid else min(cached, len(prefix) - 1)
+        fresh = prefix[start:]
+        batched = (len(branches) < self.n_sequences
+                   and len(fresh) + sum(len(branch) for branch in branches) <= llm.n_batch)
+        if not batched:
+            if fresh:
+                self._set_main(start)
+                llm.eval(fresh)
+                self._remember(prefix)
+            return start, self.prefix_logprobs, [self._one_branch(len(prefix), b) for b in branches]
+        if not fresh and not branches:
+            return start, self.prefix_logprobs, []
+        self._set_main(start)
+        sequences = list(range(MAIN_SEQUENCE + 1, MAIN_SEQUENCE + 1 + len(branches)))
+        for sequence in sequences:
+            self.api.llama_memory_seq_rm(self.memory, sequence, -1, -1)
+            self.api.llama_memory_seq_cp(self.memory, MAIN_SEQUENCE, sequence, 0, start)
+        batch = llm._batch.batch
+        count = 0
+        for offset, token in enumerate(fresh):  # the prompt's new tokens belong to every sequence
+            last = offset == len(fresh) - 1
+            self._put(batch, count, token, start + offset, [MAIN_SEQUENCE, *sequences], last)
+            count += 1
+        for sequence, branch in zip(sequences, branches, strict=True):
+            for offset, token in enumerate(branch):
+                self._put(batch, count, token, len(prefix) + offset, [sequence], True)
+                count += 1
+        batch.n_tokens = count
+        llm._ctx.decode(llm._batch)
+        n_rows = (1 if fresh else 0) + sum(len(branch) for branch in branches)
+        logits = np.ctypeslib.as_array(llm._ctx.get_logits(), shape=(n_rows, llm.n_vocab())).copy()
+        for sequence in sequences:
+            self.api.llama_memory_seq_rm(self.memory, sequence, -1, -1)
+        llm.input_ids[start:len(prefix)] = fresh
+        llm.n_tokens = len(prefix)
+        llm._requires_eval = True  # the last logits row is a choice's, not the prompt's
+        if fresh:
+            self._remember(prefix, logits[0])
+        rows, row = [], 1 if fresh else 0
+        for branch in branches:
+            rows.append(logits[row:row + len(branch)])
+            row += len(branch)
+        return start, self.prefix_logprobs, rows
+
+    def _one_branch(self, start: int, branch: list[int]) -> np.ndarray:
+        """Fallback: evaluate one branch in sequence 0 after ``start`` tokens, logits at every position."""
+        llm = self.llm
+        self._set_main(start)
+        llm._batch.set_batch(batch=branch, n_past=start, logits_all=True)
+        llm._ctx.decode(llm._batch)
+        llm.input_ids[start:start + len(branch)] = branch
+        llm.n_tokens = start + len(branch)
+        llm._requires_eval = True
+        return np.ctypeslib.as_array(llm._ctx.get_logits(), shape=(len(branch), llm.n_vocab())).copy()
+
+    def _set_main(self, length: int) -> None:
+        """Truncate sequence 0 (tokens and KV cells) to its first ``length`` tokens."""
+        self.llm.n_tokens = length
+        self.llm._ctx.kv_cache_seq_rm(MAIN_SEQUENCE, length, -1)
+
+    def _remember(self, prefix: list[int], logits: np.ndarray | None = None) -> None:
+        if logits is None:
+            logits = np.ctypeslib.as_array(self.llm._ctx.get_logits(), shape=(self.llm.n_vocab(),))
+        self.prefix_key, self.prefix_logprobs = tuple(prefix), log_softmax(logits)
+
+    @staticmethod
+    def _put(batch: Any, index: int, token: int, position: int, sequences: list[int], logits: bool) -> None:
+        batch.token[index] = token
+        batch.pos[index] = position
+        batch.n_seq_id[index] = len(sequences)
+        for slot, sequence in enumerate(sequences):
+            batch.seq_id[index][slot] = sequence
+        batch.logits[index] = logits

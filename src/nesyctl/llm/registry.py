@@ -1,0 +1,129 @@
+"""Language models by name: ``get_backend("smollm2")``, ``get_backend("ollama:mistral")``, ...
+
+Specs:
+
+* ``smollm2``, ``gemma3-270m`` - the models that install from PyPI (:mod:`nesyctl.llm.embedded`);
+* ``gguf:PATH`` - any GGUF file, run in-process by llama.cpp;
+* ``PRESET:MODEL`` for the OpenAI-compatible servers in :data:`nesyctl.llm.presets.PRESETS`
+  (``ollama:``, ``llama-server:``, ``vllm:``, ``lmstudio:``, ``llama-cpp-python:``), and
+  ``openai:BASE_URL#MODEL`` for any other such server.
+
+In-process backends are cached: asking twice for the same spec and options returns the same warm model.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from nesyctl.errors import ModelNotFoundError
+from nesyctl.llm import embedded
+from nesyctl.llm.base import Backend
+from nesyctl.llm.llamacpp import LlamaCppBackend
+from nesyctl.llm.openai_compat import OpenAICompatBackend
+from nesyctl.llm.presets import PRESETS
+
+DEFAULT_MODEL = "smollm2"  # the embedded model used when none is named; one constant, changed after measuring
+GGUF_PREFIX = "gguf"
+OPENAI_MODEL_SEPARATOR = "#"
+
+
+class UnknownModelError(ModelNotFoundError):
+    """A spec that matches no model name or prefix."""
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """One entry of ``nesyctl models``."""
+
+    spec: str
+    kind: str  # "embedded", "gguf" or "http"
+    available: bool | None  # embedded: package installed; gguf: True; http: None (not probed)
+    default: bool
+    address: str | None  # a file path or a server URL
+    description: str
+    options: dict[str, str]  # option name -> description
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+_CACHE: dict[tuple[str, tuple[tuple[str, Any], ...]], Backend] = {}
+_CACHE_LOCK = threading.Lock()
+
+
+def known_specs() -> list[str]:
+    """What a spec may be, for error messages."""
+    return [*embedded.EMBEDDED_MODELS, f"{GGUF_PREFIX}:PATH", *(f"{name}:MODEL" for name in PRESETS
+                                                                if name != "openai"), "openai:BASE_URL#MODEL"]
+
+
+def get_backend(spec: str | None = None, **options: Any) -> Backend:
+    """The backend for ``spec`` (default :data:`DEFAULT_MODEL`) with ``options`` (see ``nesyctl models``)."""
+    spec = (spec or DEFAULT_MODEL).strip()
+    prefix, separator, rest = spec.partition(":")
+    in_process = spec in embedded.EMBEDDED_MODELS or prefix == GGUF_PREFIX
+    if not in_process:
+        return _make(spec, prefix, separator, rest, options)
+    key = (spec, tuple(sorted(options.items())))
+    with _CACHE_LOCK:
+        if key not in _CACHE:
+            _CACHE[key] = _make(spec, prefix, separator, rest, options)
+        return _CACHE[key]
+
+
+def _make(spec: str, prefix: str, separator: str, rest: str, options: dict[str, Any]) -> Backend:
+    if spec in embedded.EMBEDDED_MODELS:
+        parsed = LlamaCppBackend.parse_options(spec, options)
+        return LlamaCppBackend(spec, embedded.model_path(spec), parsed, model_name=spec,
+                               expected_sha256=embedded.expected_sha256(spec))
+    if not separator or not rest:
+        raise UnknownModelError(f"unknown model {spec!r}; known: {', '.join(known_specs())} "
+                                "(see `nesyctl models`)")
+    if prefix == GGUF_PREFIX:
+        parsed = LlamaCppBackend.parse_options(spec, options)
+        return LlamaCppBackend(spec, Path(rest), parsed)
+    if prefix not in PRESETS:
+        raise UnknownModelError(f"unknown model prefix {prefix!r} in {spec!r}; known: "
+                                f"{', '.join(known_specs())} (see `nesyctl models`)")
+    preset = PRESETS[prefix]
+    parsed = OpenAICompatBackend.parse_options(spec, options)
+    base_url, model_name = None, rest
+    if preset.default_base_url is None:
+        base_url, hash_mark, model_name = rest.rpartition(OPENAI_MODEL_SEPARATOR)
+        if not hash_mark or not base_url or not model_name:
+            raise UnknownModelError(f"{spec!r} needs an address and a model, as in {preset.example!r}")
+    return OpenAICompatBackend(spec, preset, model_name, parsed, base_url=base_url)
+
+
+def _option_help(backend_class: type[Backend]) -> dict[str, str]:
+    return {name: info.description or "" for name, info in backend_class.options_class.model_fields.items()}
+
+
+def list_models() -> list[ModelInfo]:
+    """The embedded models (installed or not), the GGUF form and every server preset with its address."""
+    infos = []
+    for name, model in embedded.EMBEDDED_MODELS.items():
+        installed = embedded.is_installed(model)
+        infos.append(ModelInfo(
+            spec=name, kind="embedded", available=installed, default=name == DEFAULT_MODEL, address=None,
+            description=model.description + ("" if installed else f" - not installed: {model.install}"),
+            options=_option_help(LlamaCppBackend)))
+    infos.append(ModelInfo(spec=f"{GGUF_PREFIX}:PATH", kind="gguf", available=True, default=False,
+                           address=None, description="any GGUF file, run in-process by llama.cpp",
+                           options=_option_help(LlamaCppBackend)))
+    for preset in PRESETS.values():
+        address = preset.default_base_url
+        if preset.env_var and os.environ.get(preset.env_var):
+            address = f"${preset.env_var} ({os.environ[preset.env_var]})"
+        spec = preset.example.split(":", 1)[0] + (":BASE_URL#MODEL" if address is None else ":MODEL")
+        structured = ("choices scored from logprobs" if preset.returns_logprobs
+                      else "no logprobs: choices by JSON schema")
+        infos.append(ModelInfo(
+            spec=spec, kind="http", available=None, default=False, address=address,
+            description=f"{preset.display} (e.g. {preset.example}); JSON schema as {preset.chat_schema}; "
+                        f"{structured}", options=_option_help(OpenAICompatBackend)))
+    return infos

@@ -1,0 +1,53 @@
+"""The policy interface that every method (DL-only, LLM-only, LLM+DL, baselines) implements.
+
+A policy is dropped into any Gymnasium loop::
+
+    obs, info = env.reset(seed=0)
+    policy.reset(info)                 # reads info["instruction"] (and, for the oracle, info["relation"])
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+        if terminated or truncated:
+            break
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass
+class PolicyStats:
+    """What a policy did in the current episode: language-model calls, invalid outputs, decision latencies."""
+
+    llm_calls: int = 0
+    invalid_llm_outputs: int = 0
+    decision_ms: list[float] = field(default_factory=list)
+    relations: list[str] = field(default_factory=list)  # the symbolic decision behind each step, if any
+
+
+class Policy(ABC):
+    """Maps the 4-d observation (x_r, y_r, x_b, y_b) to a bounded delta action (dx, dy)."""
+
+    name: str = "policy"
+    bounded: bool = True  # False: moves are bounded only by the workspace (make_env(bounded=False))
+    model_spec: str = "-"  # the language model behind the policy, "-" for none
+
+    def __init__(self) -> None:
+        self.stats = PolicyStats()
+        self.instruction = ""
+        self.oracle_relation: str | None = None
+
+    def reset(self, info: Mapping[str, Any]) -> None:
+        """Start an episode: read the instruction (and the oracle relation) from the env's reset info."""
+        self.stats = PolicyStats()
+        self.instruction = str(info.get("instruction", ""))
+        self.oracle_relation = info.get("relation")
+
+    @abstractmethod
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """Return the action for this observation, shape (2,)."""

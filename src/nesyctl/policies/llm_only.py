@@ -1,0 +1,37 @@
+"""LLM-only, the paper's baseline: the language model predicts absolute target coordinates at every step."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nesyctl.policies.base import Policy
+
+
+class LLMOnlyPolicy(Policy):
+    """Displacement = predicted (x, y) - current red position, bounded only by the workspace (paper Sec. 4.1.3).
+
+    Needs `make_env(bounded=False)`. An invalid prediction (after the reasoner's one retry) holds still.
+    """
+
+    name = "llm"
+    bounded = False
+
+    def __init__(self, reasoner, model_spec: str) -> None:
+        super().__init__()
+        self.reasoner, self.model_spec = reasoner, model_spec
+        self.action_scale = 1.0
+
+    def reset(self, info) -> None:
+        super().reset(info)
+        self.action_scale = float(info["action_scale"])
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        decision = self.reasoner.predict(self.instruction, observation)
+        self.stats.llm_calls += decision.attempts
+        self.stats.invalid_llm_outputs += decision.attempts - 1 + (0 if decision.valid else 1)
+        self.stats.decision_ms.append(decision.latency_ms)
+        self.stats.relations.append("coordinates")
+        if not decision.valid or decision.target is None:
+            return np.zeros(2)
+        displacement = np.asarray(decision.target, dtype=float) - observation[:2]
+        return np.clip(displacement / self.action_scale, -1.0, 1.0)

@@ -1,0 +1,80 @@
+"""The closed loop of Algorithm 1: run one episode of any policy and record every step."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from nesyctl.policies.base import Policy
+
+
+@dataclass
+class EpisodeRecord:
+    """Everything about one episode; `as_dict()` is one line of a results file."""
+
+    method: str
+    model: str
+    relation: str
+    instruction: str
+    seed: int
+    preset: str
+    delta_max: float
+    horizon: int
+    start_state: list[float]
+    feasible: bool
+    initially_satisfied: bool
+    optimal_steps: int | None
+    success: bool = False
+    steps: int = 0
+    distances: list[float] = field(default_factory=list)  # d(s_t), t = 0 .. steps
+    normalized_distances: list[float] = field(default_factory=list)
+    trajectory: list[list[float]] = field(default_factory=list)  # red marker (x_r, y_r), t = 0 .. steps
+    actions: list[list[float]] = field(default_factory=list)  # displacements in px
+    llm_calls: int = 0
+    invalid_llm_outputs: int = 0
+    decision_ms: list[float] = field(default_factory=list)
+    relations: list[str] = field(default_factory=list)  # the symbolic label behind each step
+    wall_ms: float = 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def run_episode(env: gym.Env, policy: Policy, seed: int, options: dict[str, Any] | None = None) -> EpisodeRecord:
+    """Reset with (seed, options), then act until the goal holds or the horizon T truncates (Algorithm 1)."""
+    started = time.perf_counter()
+    observation, info = env.reset(seed=seed, options=options)
+    unwrapped = env.unwrapped
+    horizon = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else 0
+    record = EpisodeRecord(
+        method=policy.name, model=getattr(policy, "model_spec", "-"), relation=info["relation"],
+        instruction=info["instruction"], seed=seed, preset=unwrapped.preset, delta_max=unwrapped.delta_max,
+        horizon=horizon, start_state=observation.tolist(), feasible=info["feasible"],
+        initially_satisfied=info["initially_satisfied"], optimal_steps=info["optimal_steps"],
+    )
+    record.distances.append(info["distance"])
+    record.normalized_distances.append(info["normalized_distance"])
+    record.trajectory.append(observation[:2].tolist())
+    policy.reset(info)
+    success, steps = info["success"], 0
+    while not success:  # the goal test comes first: a start that already satisfies it takes 0 steps
+        action = policy.act(observation)
+        observation, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        record.actions.append((np.asarray(action, dtype=float) * info["action_scale"]).tolist())
+        record.distances.append(info["distance"])
+        record.normalized_distances.append(info["normalized_distance"])
+        record.trajectory.append(observation[:2].tolist())
+        success = bool(terminated)
+        if truncated:
+            break
+    record.success, record.steps = bool(success), steps
+    stats = policy.stats
+    record.llm_calls, record.invalid_llm_outputs = stats.llm_calls, stats.invalid_llm_outputs
+    record.decision_ms, record.relations = list(stats.decision_ms), list(stats.relations)
+    record.wall_ms = (time.perf_counter() - started) * 1000.0
+    return record

@@ -1,0 +1,153 @@
+"""The instruction generator: seeded determinism, split disjointness, label balance, label semantics."""
+
+from __future__ import annotations
+
+import json
+import random
+import re
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from nesyctl.errors import ConfigError
+from nesyctl.language import CATEGORIES, generate, normalized_key
+from nesyctl.language.vocabulary import NOUNS, TEMPLATE_VERBS
+from nesyctl.relations import CANONICAL_INSTRUCTIONS, LABELS, NO_RELATION, RELATIONS
+
+EVAL_FILE = Path(__file__).resolve().parents[1] / "data" / "eval_varied.jsonl"
+EVAL_FILE_SEED, EVAL_FILE_SIZE = 2024, 700  # as documented in data/README.md
+LARGE = 3000
+
+
+@pytest.fixture(scope="module")
+def bank() -> list[dict]:
+    return generate(LARGE, seed=11, split="bank")
+
+
+@pytest.fixture(scope="module")
+def evaluation() -> list[dict]:
+    return generate(LARGE, seed=12, split="eval")
+
+
+def test_same_seed_same_items_and_no_global_state():
+    first = generate(200, seed=5, split="eval")
+    random.seed(123)  # the global generator must not matter
+    random.random()
+    assert generate(200, seed=5, split="eval") == first
+    assert generate(200, seed=6, split="eval") != first
+
+
+def test_items_have_the_documented_shape(evaluation):
+    for item in evaluation:
+        assert list(item) == ["instruction", "relation", "category"]
+        assert isinstance(item["instruction"], str) and item["instruction"].strip()
+        assert item["relation"] in LABELS
+        assert item["category"] in CATEGORIES
+
+
+def test_splits_never_share_an_instruction(bank, evaluation):
+    bank_keys = {normalized_key(item["instruction"]) for item in bank}
+    eval_keys = {normalized_key(item["instruction"]) for item in evaluation}
+    assert not bank_keys & eval_keys
+
+
+def test_held_out_vocabulary_appears_only_in_eval(bank, evaluation):
+    held_out = set(NOUNS.held_out) | set(TEMPLATE_VERBS.held_out)
+
+    def words(items):
+        return {word for item in items for word in re.findall(r"[a-z]+", item["instruction"].lower())}
+
+    assert not words(bank) & held_out
+    assert len(words(evaluation) & held_out) >= len(held_out) // 2
+
+
+def test_paper_sentences_only_in_eval(bank, evaluation):
+    canonical = set(CANONICAL_INSTRUCTIONS.values())
+    assert not canonical & {item["instruction"] for item in bank}
+    assert canonical <= {item["instruction"] for item in evaluation}
+
+
+def test_labels_balanced_with_one_seventh_none():
+    counts = Counter(item["relation"] for item in generate(700, seed=3, split="bank"))
+    assert counts[NO_RELATION] == 100
+    assert all(abs(counts[relation] - 150) <= len(CATEGORIES) for relation in RELATIONS)
+
+
+def test_every_category_is_produced_and_the_filter_works():
+    assert {item["category"] for item in generate(70, seed=1)} == set(CATEGORIES)
+    only = generate(40, seed=1, split="eval", categories=["inverted", "noisy"])
+    assert len(only) == 40 and {item["category"] for item in only} == {"inverted", "noisy"}
+    assert {item["relation"] for item in generate(8, seed=1, categories=["unknown"])} == {NO_RELATION}
+
+
+@pytest.mark.parametrize("kwargs", [{"split": "test"}, {"categories": ["poetry"]}, {"categories": []}])
+def test_bad_arguments_raise_config_error(kwargs):
+    with pytest.raises(ConfigError):
+        generate(10, seed=0, **kwargs)
+
+
+# Hand-written semantics of the inverted category: blue is placed relative to red, so the label is the
+# inverse of the relation the sentence names. Each pattern must match some generated items.
+BLUE_IS = r"blue \w* ?(ends up|is|sits|lies) "
+INVERTED_SPOT_CHECKS = [
+    (BLUE_IS + r"(on|to) (its|red's) right\b", "left_of"),
+    (BLUE_IS + r"(on|to) (its|red's) left\b", "right_of"),
+    (BLUE_IS + r"(underneath|under|beneath|below|lower than|south of) (it|red)\b", "above"),
+    (BLUE_IS + r"(on top of|above|over|higher than|north of) (it|red)\b", "below"),
+    (r"blue \w* ?should be (to the )?left of (the )?red\b", "right_of"),
+]
+
+
+@pytest.fixture(scope="module")
+def inverted() -> list[dict]:
+    return [*generate(1500, seed=4, split="bank", categories=["inverted"]),
+            *generate(1500, seed=4, split="eval", categories=["inverted"])]
+
+
+@pytest.mark.parametrize(("pattern", "label"), INVERTED_SPOT_CHECKS)
+def test_inverted_labels_spot_checks(inverted, pattern, label):
+    items = inverted
+    matching = [item for item in items if re.search(pattern, item["instruction"].lower())]
+    assert matching, f"no inverted instruction matches {pattern!r}"
+    assert {item["relation"] for item in matching} == {label}, matching[:3]
+
+
+DIRECT_SPOT_CHECKS = [
+    ("lexical", r"\b(under|beneath|underneath|south of)\b", "below"),
+    ("lexical", r"\b(on top of|north of|higher than)\b", "above"),
+    ("lexical", r"\b(west of|'s left)\b", "left_of"),
+    ("template", r"\bto the right (side )?of\b", "right_of"),
+]
+
+
+@pytest.mark.parametrize(("category", "pattern", "label"), DIRECT_SPOT_CHECKS)
+def test_direct_labels_spot_checks(category, pattern, label):
+    items = generate(800, seed=9, split="eval", categories=[category])
+    matching = [item for item in items if re.search(pattern, item["instruction"].lower())]
+    assert matching
+    assert {item["relation"] for item in matching} == {label}
+
+
+def test_unknown_items_state_no_relation_to_blue():
+    items = generate(300, seed=2, split="eval", categories=["unknown"])
+    assert all(item["relation"] == NO_RELATION for item in items)
+    assert len({item["instruction"] for item in items}) > 200  # varied, not a handful of sentences
+
+
+def test_noisy_items_differ_from_every_clean_category():
+    clean = {item["instruction"] for item in generate(3000, seed=8, split="eval")
+             if item["category"] != "noisy"}
+    noisy = [item["instruction"] for item in generate(300, seed=8, split="eval", categories=["noisy"])]
+    assert sum(text in clean for text in noisy) < len(noisy) // 20
+
+
+def test_data_file_is_exactly_reproducible():
+    on_disk = [json.loads(line) for line in EVAL_FILE.read_text(encoding="utf-8").splitlines()]
+    assert on_disk == generate(EVAL_FILE_SIZE, seed=EVAL_FILE_SEED, split="eval")
+
+
+def test_the_docstring_worked_example():
+    assert generate(1, seed=20, split="eval", categories=["inverted"]) == [{
+        "instruction": "Move the red object so that the blue object ends up to its right",
+        "relation": "left_of", "category": "inverted"}]
