@@ -18,11 +18,13 @@ from pathlib import Path
 
 import pytest
 
+# One llama.cpp thread per model: the test machine's two cores are shared with other work, where two threads
+# that wait for each other run 10x slower (nesyctl.llm.llamacpp.THREADS_ENV); scores do not depend on it.
+TEST_THREADS = os.environ.setdefault("NESYCTL_LLM_THREADS", "1")
 SERVER_START_TIMEOUT_S = 180.0  # loading is quick, but the two cores are shared with other work
 SERVER_POLL_S = 0.25
 SERVER_STOP_TIMEOUT_S = 10.0
 SERVER_CONTEXT = 2048
-SERVER_THREADS = 2
 
 
 @pytest.fixture(scope="session")
@@ -69,7 +71,8 @@ def llama_server(smollm2_path: Path, tmp_path_factory: pytest.TempPathFactory) -
     port = _free_port()
     log_path = tmp_path_factory.mktemp("llama_server") / "server.log"
     command = [sys.executable, "-m", "llama_cpp.server", "--model", str(smollm2_path), "--host", "127.0.0.1",
-               "--port", str(port), "--n_ctx", str(SERVER_CONTEXT), "--n_threads", str(SERVER_THREADS)]
+               "--port", str(port), "--n_ctx", str(SERVER_CONTEXT), "--n_threads", TEST_THREADS,
+               "--n_threads_batch", TEST_THREADS]
     with log_path.open("wb") as log:
         process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
     base_url = f"http://127.0.0.1:{port}/v1"

@@ -6,6 +6,7 @@ demand. The requested ``model`` name picks the behaviour:
 * ``cut-text``    - a well-formed answer whose JSON text is cut off (``finish_reason="length"``);
 * ``no-choices``  - a well-formed answer with an empty ``choices`` list;
 * ``html-body``   - HTTP 200 with an HTML page instead of JSON;
+* ``bad-json``    - HTTP 200 that says JSON and sends broken JSON;
 * ``cut-body``    - HTTP 200 that announces more bytes than it sends, then closes;
 * ``http-500``    - HTTP 500;
 * ``slow``        - answers correctly after ``SLOW_SECONDS`` (past the client's timeout in the tests).
@@ -47,8 +48,11 @@ class _Handler(BaseHTTPRequestHandler):
         self.send_header("Content-Type", content_type)
         self.send_header("Content-Length", str(len(body) if length is None else length))
         self.end_headers()
-        self.wfile.write(body)
-        self.wfile.flush()
+        try:
+            self.wfile.write(body)
+            self.wfile.flush()
+        except (BrokenPipeError, ConnectionResetError):  # the client gave up first (the timeout tests)
+            self.close_connection = True
 
     def do_GET(self) -> None:
         self._send(200, json.dumps({"object": "list", "data": [{"id": "fake", "object": "model"}]}).encode())
@@ -64,6 +68,8 @@ class _Handler(BaseHTTPRequestHandler):
             self._send(500, b'{"error": {"message": "fake internal error"}}')
         elif model == "html-body":
             self._send(200, b"<html><body>502 Bad Gateway</body></html>", content_type="text/html")
+        elif model == "bad-json":
+            self._send(200, b'{"choices": [{"text": "left_of", ')
         elif model == "cut-body":
             body = json.dumps(_completion("left_of", chat)).encode()
             self._send(200, body[: len(body) // 2], length=len(body))

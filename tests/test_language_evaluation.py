@@ -104,3 +104,10 @@ def test_keyword_baseline_on_generated_eval_split():
     assert evaluation.total == 140 and evaluation.invalid == 0
     assert sum(map(sum, evaluation.confusion)) == 140
     assert evaluation.accuracy > 0.8  # a reasonable baseline; the LLM methods are compared against it
+
+
+def test_rates_over_zero_items_are_not_a_number_but_stay_valid_json():
+    only_relations = [{"instruction": "x", "relation": "above", "category": "c"}]
+    evaluation = evaluate_parser(only_relations, lambda _: ("above", True, 1.0))
+    assert "none recall n/a" in evaluation.to_text()
+    assert json.loads(json.dumps(evaluation.as_dict(), allow_nan=False))["none_recall"] is None

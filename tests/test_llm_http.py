@@ -1,5 +1,5 @@
 """The OpenAI-compatible backend: against the real llama-cpp-python server (structured output, logprobs),
-and against nothing listening and a FAKE server that misbehaves on purpose (never a traceback, never a hang)."""
+nothing listening, and a FAKE server that misbehaves on purpose (never a traceback, never a hang)."""
 
 from __future__ import annotations
 
@@ -57,8 +57,8 @@ def served(llama_server):
 
 @pytest.mark.slow
 def test_real_server_structured_output_parses_on_both_endpoints(served):
-    chat = served.execute(Request(messages=[{"role": "user", "content": QUESTION}], json_schema=RELATION_SCHEMA,
-                                  max_tokens=24))
+    chat = served.execute(Request(messages=[{"role": "user", "content": QUESTION}],
+                                  json_schema=RELATION_SCHEMA, max_tokens=24))
     assert json.loads(chat.text)["relation"] in RELATIONS
     completion = served.execute(Request(prompt=f"{QUESTION}\nJSON: ", json_schema=RELATION_SCHEMA,
                                         max_tokens=24))
@@ -126,10 +126,15 @@ def test_fake_server_bad_text_is_returned_as_is(fake_url, model, expected, chat)
         assert outcome["response"].finish_reason == "length"
 
 
-def test_fake_server_html_body_is_returned_as_text(fake_url):
-    backend = get_backend(f"openai:{fake_url}#html-body", timeout_s=SHORT_TIMEOUT_S * 10)
-    response = call_with_guard(backend, Request(prompt="hi"))["response"]
-    assert "Bad Gateway" in response.text and response.choice_logprobs is None
+@pytest.mark.parametrize(("model", "fragment"), [("html-body", "Bad Gateway"),
+                                                  ("bad-json", '"text": "left_of"')])
+def test_fake_server_body_that_is_not_an_answer_is_returned_as_text(fake_url, model, fragment):
+    backend = get_backend(f"openai:{fake_url}#{model}", timeout_s=SHORT_TIMEOUT_S * 10)
+    outcome = call_with_guard(backend, Request(prompt="hi"))
+    assert "error" not in outcome, outcome.get("error")
+    response = outcome["response"]
+    assert fragment in response.text and response.finish_reason == "invalid_body"
+    assert response.choice_logprobs is None
 
 
 @pytest.mark.parametrize(("model", "phrase"), [("http-500", "HTTP 500"), ("cut-body", "failed")])
@@ -145,3 +150,13 @@ def test_scoring_on_a_server_without_logprobs_is_refused_early():
     assert not backend.supports_scoring
     with pytest.raises(ValueError, match="supports_scoring"):
         backend.execute(Request(prompt="hi", choices=("a", "b")))
+
+
+def test_probe_tells_a_listening_server_from_a_closed_port(fake_url):
+    from nesyctl.llm.registry import server_answers
+
+    assert server_answers(fake_url)
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    assert not server_answers(f"http://127.0.0.1:{port}/v1")

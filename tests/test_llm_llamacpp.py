@@ -59,6 +59,16 @@ def test_greedy_generation_is_deterministic(smollm2_backend):
     assert smollm2_backend.execute(request).text == first
 
 
+def test_generation_after_scoring_sees_an_intact_cache(smollm2_backend):
+    prompt = prompt_for(INSTRUCTIONS[2])
+    smollm2_backend.execute(Request(prompt="Unrelated text to empty the cache.", max_tokens=2))
+    from_scratch = smollm2_backend.execute(Request(prompt=prompt, max_tokens=6)).text
+    smollm2_backend.execute(Request(prompt=prompt, choices=LABELS))  # leaves choice branches behind, if buggy
+    after_scoring = smollm2_backend.execute(Request(prompt=prompt, max_tokens=6))
+    assert after_scoring.text == from_scratch
+    assert after_scoring.cached_tokens > 0
+
+
 def test_scoring_is_finite_deterministic_and_independent_of_the_cache(smollm2_backend):
     request = Request(prompt=prompt_for(INSTRUCTIONS[0]), choices=LABELS)
     smollm2_backend.execute(Request(prompt="Unrelated text to empty the cache.", choices=("a", "b")))

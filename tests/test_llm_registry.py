@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import math
 
 import pytest
 
@@ -149,3 +150,23 @@ def test_request_rejects_contradictions():
         Request(prompt="x", json_schema={}, grammar="root ::= \"a\"")
     with pytest.raises(ValueError):
         Request(prompt="x", choices=("a", "a"))
+
+
+def test_choice_probabilities_renormalize_and_give_unreachable_choices_zero():
+    from nesyctl.llm import Response
+
+    response = Response(text="a", choice_logprobs={"a": math.log(0.3), "b": math.log(0.1), "c": -math.inf})
+    probabilities = response.choice_probabilities()
+    assert probabilities == pytest.approx({"a": 0.75, "b": 0.25, "c": 0.0})
+    assert response.best_choice == "a"
+    assert Response(text="x").choice_probabilities() == {}
+
+
+def test_thread_count_from_the_environment_is_checked(monkeypatch):
+    from nesyctl.llm.llamacpp import LlamaCppOptions
+
+    monkeypatch.setenv("NESYCTL_LLM_THREADS", "3")
+    assert LlamaCppOptions().n_threads == 3 and LlamaCppOptions().n_threads_batch == 3
+    monkeypatch.setenv("NESYCTL_LLM_THREADS", "many")
+    with pytest.raises(ConfigError, match="NESYCTL_LLM_THREADS"):
+        LlamaCppOptions()

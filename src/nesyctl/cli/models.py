@@ -8,18 +8,20 @@ import json
 
 from nesyctl.llm.registry import list_models
 
-AVAILABILITY = {True: "yes", False: "no", None: "server"}
+AVAILABILITY = {True: "yes", False: "no", None: "?"}
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("models", help="list language models, presets and their options",
                                    description=__doc__)
     parser.add_argument("--json", action="store_true", help="print the list as JSON")
+    parser.add_argument("--probe", action="store_true",
+                        help="ask each server preset's address whether a server answers there")
     parser.set_defaults(func=handler)
 
 
 def handler(args: argparse.Namespace) -> int:
-    infos = list_models()
+    infos = list_models(probe=args.probe)
     if args.json:
         print(json.dumps([info.as_dict() for info in infos], indent=2))
         return 0
@@ -29,14 +31,15 @@ def handler(args: argparse.Namespace) -> int:
         spec = info.spec + (" *" if info.default else "")
         line = f"{spec:<{width}}{info.kind:<10}{AVAILABILITY[info.available]:<11}"
         print(line + (f"{info.address}  " if info.address else "") + info.description)
-    print("\n* default model. Options (pass as --model-option NAME=VALUE where a command takes them):")
+    print("\n* default model; ? = server not probed (--probe asks it). "
+          "Options (keyword arguments of nesyctl.llm.get_backend):")
     seen: set[tuple[str, ...]] = set()
     for info in infos:
         key = tuple(info.options)
         if key in seen:
             continue
         seen.add(key)
-        print(f"  {info.kind} models:")
+        print(f"  {'in-process (embedded, gguf)' if info.kind != 'http' else 'HTTP servers'}:")
         for name, description in info.options.items():
             print(f"    {name:<16}{description}")
     return 0

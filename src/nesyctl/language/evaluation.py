@@ -31,6 +31,15 @@ P95 = 0.95
 Decide = Callable[[str], tuple[str | None, bool, float]]
 
 
+def _percent(share: float) -> str:
+    return "n/a" if math.isnan(share) else f"{share:.1%}"
+
+
+def _number(value: float) -> float | None:
+    """NaN (a rate over zero items) as None, so that the JSON report stays valid JSON."""
+    return None if math.isnan(value) else value
+
+
 def load_instructions(path: str | Path) -> list[dict]:
     """Read a JSONL file of ``{"instruction": str, "relation": label, "category": str (optional)}``.
 
@@ -117,19 +126,19 @@ class ParseEvaluation:
 
     def as_dict(self) -> dict:
         return {
-            "total": self.total, "correct": self.correct, "accuracy": self.accuracy,
+            "total": self.total, "correct": self.correct, "accuracy": _number(self.accuracy),
             "per_category": {c: {"correct": k, "total": n, "accuracy": k / n}
                              for c, (k, n) in self.per_category.items()},
             "labels": list(LABELS), "confusion": self.confusion,
-            "none_recall": self.none_recall, "false_none_rate": self.false_none_rate,
+            "none_recall": _number(self.none_recall), "false_none_rate": _number(self.false_none_rate),
             "invalid": self.invalid,
-            "latency_ms": {"median": self.latency_median_ms, "p95": self.latency_p95_ms},
+            "latency_ms": {"median": _number(self.latency_median_ms), "p95": _number(self.latency_p95_ms)},
             "mistakes": self.mistakes,
         }
 
     def to_text(self, max_mistakes: int = 10) -> str:
-        lines = [f"accuracy {self.accuracy:.1%} ({self.correct}/{self.total}), invalid {self.invalid}",
-                 f"none recall {self.none_recall:.1%}, false none {self.false_none_rate:.1%}",
+        lines = [f"accuracy {_percent(self.accuracy)} ({self.correct}/{self.total}), invalid {self.invalid}",
+                 f"none recall {_percent(self.none_recall)}, false none {_percent(self.false_none_rate)}",
                  f"latency median {self.latency_median_ms:.1f} ms, p95 {self.latency_p95_ms:.1f} ms",
                  "", "per category:"]
         width = max(map(len, self.per_category), default=0)

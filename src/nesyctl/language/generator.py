@@ -44,6 +44,7 @@ from nesyctl.relations import CANONICAL_INSTRUCTIONS, NO_RELATION, RELATIONS
 
 SPLITS = ("bank", "eval")
 CATEGORIES = ("canonical", "template", "lexical", "inverted", "noisy", "multi_clause", "unknown")
+# red R blue <=> blue INVERSE[R] red: what an inverted sentence (blue as subject) must say
 INVERSE = {"right_of": "left_of", "left_of": "right_of", "above": "below", "below": "above"}
 
 EVAL_ONLY_SHARE = 0.3  # share of shared-vocabulary instructions reserved for the eval split
@@ -65,8 +66,9 @@ _EVAL_CANONICAL_KEYS = {normalized_key(sentence) for sentence in CANONICAL_INSTR
 _BANK_CANONICAL_KEYS = {normalized_key(_bank_canonical(relation)) for relation in RELATIONS}
 
 
-# sha256 prefixes of the normalised instructions of the shared dev set (instructions_dev.jsonl). The bank
-# never yields one, so retrieving bank examples cannot hand a model a dev sentence with its label.
+# sha256(normalized_key(instruction)).hexdigest()[:12] of each line of the shared dev set
+# (instructions_dev.jsonl; only digests, not the sentences). The bank never yields one of these, so
+# retrieving bank examples cannot hand a model a dev sentence together with its label.
 _DEV_SET_DIGESTS = frozenset(re.findall(r"[0-9a-f]+", (
     "001cd24a712d 054618b6352f 0ad3ad68010e 0b73eb66eaad 12998c017066 2e6e59c8fc37 2ffa5dca3492 "
     "3504fb887f75 38d520bcfd97 3e48b62f1ca0 4409f91c67c0 4539c1d08391 45f8ed634763 523fa10679dc "

@@ -21,9 +21,8 @@ from __future__ import annotations
 
 import re
 
+from nesyctl.language.generator import INVERSE
 from nesyctl.relations import NO_RELATION
-
-INVERSE = {"right_of": "left_of", "left_of": "right_of", "above": "below", "below": "above"}
 
 RED_WORDS = frozenset({"red", "crimson", "scarlet"})
 BLUE_WORDS = frozenset({"blue", "navy", "azure"})

@@ -21,7 +21,7 @@ import time
 from abc import ABC, abstractmethod
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -87,7 +87,6 @@ class Response:
     finish_reason: str | None = None  # "stop", "length", "scored", or what the server said
     prompt_tokens: int | None = None
     cached_tokens: int | None = None  # prompt tokens reused from the KV cache, when the backend knows
-    raw: dict[str, Any] | None = field(default=None, repr=False)
 
     @property
     def best_choice(self) -> str | None:

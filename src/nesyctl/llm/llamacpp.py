@@ -30,18 +30,31 @@ from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context
 from nesyctl.llm.templates import ChatRenderer
 
 INSTALL_HINT = "pip install 'llama-cpp-python[server]'"
+# On a machine whose cores are busy with other work, llama.cpp threads that wait for each other slow down by
+# 10x or more (measured: 250 ms with 1 thread, 8 s with 2 on 2 busy cores); results do not depend on threads.
+THREADS_ENV = "NESYCTL_LLM_THREADS"
 MIN_CONTEXT = 256
 DEFAULT_CONTEXT = 2048
+
+
+def default_threads() -> int:
+    """All cores, unless the environment variable NESYCTL_LLM_THREADS says otherwise."""
+    value = os.environ.get(THREADS_ENV, "").strip()
+    if not value:
+        return os.cpu_count() or 1
+    if not value.isdigit() or int(value) < 1:
+        raise ConfigError(f"{THREADS_ENV}={value!r} is not a positive number of threads")
+    return int(value)
 
 
 class LlamaCppOptions(Options):
     """Load and scoring options for an in-process GGUF model."""
 
     n_ctx: int = Field(DEFAULT_CONTEXT, ge=MIN_CONTEXT, description="context window in tokens")
-    n_threads: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1,
-                           description="threads for generation (default: all cores)")
-    n_threads_batch: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1,
-                                 description="threads for prompt evaluation (default: all cores)")
+    n_threads: int = Field(default_factory=default_threads, ge=1,
+                           description=f"threads for generation (default: all cores, or ${THREADS_ENV})")
+    n_threads_batch: int = Field(default_factory=default_threads, ge=1,
+                                 description=f"threads for prompts (default: all cores, or ${THREADS_ENV})")
     n_batch: int = Field(512, ge=8, description="tokens evaluated per llama.cpp batch")
     score_mode: Literal["sum", "first_token"] = Field(
         "sum", description="'sum': log-probability of all of a choice's tokens; 'first_token': of the first "

@@ -130,11 +130,13 @@ class ChoiceScorer:
                 self._put(batch, count, token, len(prefix) + offset, [sequence], True)
                 count += 1
         batch.n_tokens = count
-        llm._ctx.decode(llm._batch)
         n_rows = (1 if fresh else 0) + sum(len(branch) for branch in branches)
-        logits = np.ctypeslib.as_array(llm._ctx.get_logits(), shape=(n_rows, llm.n_vocab())).copy()
-        for sequence in sequences:
-            self.api.llama_memory_seq_rm(self.memory, sequence, -1, -1)
+        try:
+            llm._ctx.decode(llm._batch)
+            logits = np.ctypeslib.as_array(llm._ctx.get_logits(), shape=(n_rows, llm.n_vocab())).copy()
+        finally:  # the choice sequences never outlive one call
+            for sequence in sequences:
+                self.api.llama_memory_seq_rm(self.memory, sequence, -1, -1)
         llm.input_ids[start:len(prefix)] = fresh
         llm.n_tokens = len(prefix)
         llm._requires_eval = True  # the last logits row is a choice's, not the prompt's

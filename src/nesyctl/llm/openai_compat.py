@@ -36,6 +36,7 @@ OLLAMA_PORT = 11434
 SCHEMA_NAME = "answer"
 HTTP_NOT_FOUND = 404
 CONNECTION_REFUSED = "connection refused"
+INVALID_BODY = "invalid_body"  # finish_reason of an answer that was not an OpenAI response at all
 MAX_DETAIL_CHARS = 160  # of a server's error text quoted in a one-line message
 
 TokenTrace = list[tuple[str, float, dict[str, float]]]  # (token, logprob, top alternatives) per position
@@ -96,16 +97,20 @@ class OpenAICompatBackend(Backend):
             raise ValueError(f"{self.spec} takes no GBNF grammar (check backend.supports_grammar first)")
         chat = request.messages is not None
         arguments, extra_body = self._arguments(request, chat)
+        endpoint = self.client.chat.completions if chat else self.client.completions
+        payload = {"messages": request.messages} if chat else {"prompt": request.prompt}
         with self.timer() as clock:
             try:
-                if chat:
-                    completion = self.client.chat.completions.create(
-                        model=self.model_name, messages=request.messages, extra_body=extra_body, **arguments)
-                else:
-                    completion = self.client.completions.create(
-                        model=self.model_name, prompt=request.prompt, extra_body=extra_body, **arguments)
+                raw = endpoint.with_raw_response.create(model=self.model_name, extra_body=extra_body,
+                                                        **payload, **arguments)
             except self._openai.APIError as error:
                 raise self._unavailable(error) from None
+            try:
+                completion = raw.parse()
+            except ValueError:  # a 200 whose body is broken JSON: the body is the (junk) answer, as-is
+                completion = None
+        if completion is None:
+            return Response(text=raw.text, latency_ms=clock["ms"], finish_reason=INVALID_BODY)
         return self._response(completion, request, chat, clock["ms"])
 
     # ---- building the request --------------------------------------------------------------------------
@@ -153,7 +158,7 @@ class OpenAICompatBackend(Backend):
 
     def _response(self, completion: Any, request: Request, chat: bool, latency_ms: float) -> Response:
         if isinstance(completion, str):  # a 200 whose body is not JSON (a proxy's HTML page, ...): as-is
-            return Response(text=completion, latency_ms=latency_ms, finish_reason=None)
+            return Response(text=completion, latency_ms=latency_ms, finish_reason=INVALID_BODY)
         choices = getattr(completion, "choices", None) or []
         if not choices:  # a 200 answer without choices: return empty text, the caller counts it as invalid
             return Response(text="", latency_ms=latency_ms, finish_reason=None)

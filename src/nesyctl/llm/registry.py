@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import os
 import threading
+import urllib.error
+import urllib.request
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -23,12 +25,13 @@ from nesyctl.errors import ModelNotFoundError
 from nesyctl.llm import embedded
 from nesyctl.llm.base import Backend
 from nesyctl.llm.llamacpp import LlamaCppBackend
-from nesyctl.llm.openai_compat import OpenAICompatBackend
-from nesyctl.llm.presets import PRESETS
+from nesyctl.llm.openai_compat import OLLAMA_PORT, OpenAICompatBackend
+from nesyctl.llm.presets import PRESETS, normalize_base_url
 
 DEFAULT_MODEL = "smollm2"  # the embedded model used when none is named; one constant, changed after measuring
 GGUF_PREFIX = "gguf"
 OPENAI_MODEL_SEPARATOR = "#"
+PROBE_TIMEOUT_S = 0.5
 
 
 class UnknownModelError(ModelNotFoundError):
@@ -41,7 +44,7 @@ class ModelInfo:
 
     spec: str
     kind: str  # "embedded", "gguf" or "http"
-    available: bool | None  # embedded: package installed; gguf: True; http: None (not probed)
+    available: bool | None  # embedded: package installed; gguf: True; http: answering, None if not probed
     default: bool
     address: str | None  # a file path or a server URL
     description: str
@@ -103,8 +106,18 @@ def _option_help(backend_class: type[Backend]) -> dict[str, str]:
     return {name: info.description or "" for name, info in backend_class.options_class.model_fields.items()}
 
 
-def list_models() -> list[ModelInfo]:
-    """The embedded models (installed or not), the GGUF form and every server preset with its address."""
+def server_answers(base_url: str, timeout_s: float = PROBE_TIMEOUT_S) -> bool:
+    """Whether an OpenAI-compatible server answers ``GET {base_url}/models`` right now."""
+    try:
+        with urllib.request.urlopen(f"{base_url.rstrip('/')}/models", timeout=timeout_s) as reply:
+            return 200 <= reply.status < 300
+    except (urllib.error.URLError, OSError, ValueError):
+        return False
+
+
+def list_models(probe: bool = False) -> list[ModelInfo]:
+    """The embedded models (installed or not), the GGUF form and every server preset with its address;
+    with ``probe``, each preset's default address is asked whether a server answers there."""
     infos = []
     for name, model in embedded.EMBEDDED_MODELS.items():
         installed = embedded.is_installed(model)
@@ -118,12 +131,13 @@ def list_models() -> list[ModelInfo]:
     for preset in PRESETS.values():
         address = preset.default_base_url
         if preset.env_var and os.environ.get(preset.env_var):
-            address = f"${preset.env_var} ({os.environ[preset.env_var]})"
+            address = normalize_base_url(os.environ[preset.env_var], default_port=OLLAMA_PORT)
+        available = server_answers(address) if probe and address else None
         spec = preset.example.split(":", 1)[0] + (":BASE_URL#MODEL" if address is None else ":MODEL")
         structured = ("choices scored from logprobs" if preset.returns_logprobs
                       else "no logprobs: choices by JSON schema")
         infos.append(ModelInfo(
-            spec=spec, kind="http", available=None, default=False, address=address,
+            spec=spec, kind="http", available=available, default=False, address=address,
             description=f"{preset.display} (e.g. {preset.example}); JSON schema as {preset.chat_schema}; "
                         f"{structured}", options=_option_help(OpenAICompatBackend)))
     return infos

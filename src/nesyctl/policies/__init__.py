@@ -27,6 +27,8 @@ def make_policy(method: str, model: str | None = None, replan: str = "every_step
     """Build a policy by method name; `model` is a backend spec (default: the embedded default model)."""
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    if replan not in REPLAN_MODES:
+        raise ConfigError(f"unknown replan mode {replan!r}; choose one of {', '.join(REPLAN_MODES)}")
     if method == "llm":
         from nesyctl.symbolic import CoordinateReasoner
 

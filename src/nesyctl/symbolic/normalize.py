@@ -11,23 +11,24 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable
 
-_WORD = re.compile(r"[a-z]+")
+_WORD = re.compile(r"[a-z0-9]+")
 LONG_WORD = 7  # words this long may be two edits away from the intended one
 MIN_REPAIR_LENGTH = 4  # shorter words are only repaired by swapping letters ("teh"), never by new letters
 
-BASE_VOCABULARY = frozenset(
-    """
-    move put place bring push slide shift set drag carry take get go send position reposition keep stay
-    red blue object objects marker markers block cube ball dot circle square piece item one
-    the a an of to on in at so that it its is be should ends end up side hand
-    left right above below over under beneath underneath top bottom upper lower higher lower north south east west
-    please pls could would you mind can make sure then and but not no still stays does
-    """.split()
-)
+BASE_VOCABULARY = frozenset([  # words every instruction may use, whatever the bank holds
+    "move", "put", "place", "bring", "push", "slide", "shift", "set", "drag", "carry", "take", "get", "go",
+    "send", "position", "reposition", "keep", "stay", "red", "blue", "object", "objects", "marker",
+    "markers", "block", "cube", "ball", "dot", "circle", "square", "piece", "item", "one", "the", "a", "an",
+    "of", "to", "on", "in", "at", "so", "that", "it", "its", "is", "be", "should", "ends", "end", "up",
+    "side", "hand", "left", "right", "above", "below", "over", "under", "beneath", "underneath", "top",
+    "bottom", "upper", "lower", "higher", "north", "south", "east", "west", "please", "pls", "could",
+    "would", "you", "mind", "can", "make", "sure", "then", "and", "but", "not", "no", "still", "stays",
+    "does",
+])
 
 
 def edit_distance(first: str, second: str, limit: int) -> int:
-    """Optimal-string-alignment distance (insert, delete, substitute, swap neighbours), capped at limit + 1."""
+    """Optimal-string-alignment distance (insert, delete, substitute, swap two), capped at limit + 1."""
     if abs(len(first) - len(second)) > limit:
         return limit + 1
     previous2: list[int] = []
@@ -45,38 +46,70 @@ def edit_distance(first: str, second: str, limit: int) -> int:
     return previous[-1]
 
 
+TARGET_SHARE = 0.005  # a word is a repair target if it occurs in this share of the vocabulary texts
+
+
+def _is_small_slip(word: str, candidate: str) -> bool:
+    """Two neighbouring letters swapped or one letter doubled: slips that rarely turn a word into another."""
+    if sorted(word) == sorted(candidate) and edit_distance(word, candidate, 1) == 1:
+        return True
+    return any(word[i] == word[i - 1] and word[:i] + word[i + 1:] == candidate for i in range(1, len(word)))
+
+
 class Normalizer:
-    """Lower-cases, splits punctuation off words and repairs misspelt words against a vocabulary."""
+    """Lower-cases, collapses spaces and repairs misspelt words against a vocabulary.
+
+    A word is repaired only when it is unknown and one frequent word of the vocabulary (a *target*: relation
+    words, marker words, function words) is within a small slip of it, so rarer real words ("counter",
+    "arrange") are not "repaired" into frequent ones ("corner", "orange").
+    """
 
     def __init__(self, texts: Iterable[str] = ()) -> None:
-        vocabulary = set(BASE_VOCABULARY)
+        counts: dict[str, int] = dict.fromkeys(BASE_VOCABULARY, 0)
+        documents = 0
         for text in texts:
-            vocabulary.update(_WORD.findall(text.lower()))
-        self.vocabulary = frozenset(vocabulary)
-        self._by_length: dict[int, list[str]] = {}
-        for word in sorted(self.vocabulary):
-            self._by_length.setdefault(len(word), []).append(word)
+            documents += 1
+            for word in set(_WORD.findall(text.lower())):
+                counts[word] = counts.get(word, 0) + 1
+        self.vocabulary = frozenset(counts)
+        threshold = TARGET_SHARE * documents
+        targets = sorted((word for word, count in counts.items()
+                          if word.isalpha() and (word in BASE_VOCABULARY or count >= threshold)),
+                         key=lambda word: (-counts[word], word))  # most frequent first: it wins ties
+        self._targets_by_length: dict[int, list[str]] = {}
+        for word in targets:
+            self._targets_by_length.setdefault(len(word), []).append(word)
         self._cache: dict[str, str] = {}
 
     def repair(self, word: str) -> str:
-        """The vocabulary word closest to ``word`` if it is unknown and one is close enough, else ``word``."""
-        if word in self.vocabulary:
+        """The target word that ``word`` is a slip of, if ``word`` is unknown; otherwise ``word`` itself."""
+        if word in self.vocabulary or word.isdigit() or len(word) < MIN_REPAIR_LENGTH - 1:
             return word
-        if len(word) < MIN_REPAIR_LENGTH:
-            anagrams = [known for known in self._by_length.get(len(word), ()) if sorted(known) == sorted(word)]
-            return anagrams[0] if len(anagrams) == 1 else word
         if word not in self._cache:
-            limit = 2 if len(word) >= LONG_WORD else 1
-            best, best_distance = word, limit + 1
-            for length in range(len(word) - limit, len(word) + limit + 1):
-                for candidate in self._by_length.get(length, ()):
-                    distance = edit_distance(word, candidate, limit)
-                    if distance < best_distance:
-                        best, best_distance = candidate, distance
-            self._cache[word] = best
+            self._cache[word] = self._closest(word)
         return self._cache[word]
 
+    def _closest(self, word: str) -> str:
+        has_digit = not word.isalpha()
+        limit = 2 if len(word) >= LONG_WORD else 1
+        best, best_distance = word, limit + 1
+        for length in range(len(word) - limit, len(word) + limit + 1):
+            for candidate in self._targets_by_length.get(length, ()):
+                distance = edit_distance(word, candidate, limit)
+                if distance >= best_distance:
+                    continue
+                slip = _is_small_slip(word, candidate)
+                short = len(word) < MIN_REPAIR_LENGTH
+                if short and not (slip or has_digit):
+                    continue  # "teh" -> "the", "r3d" -> "red"; never "cup" -> "up"
+                if distance == 1 and len(word) == MIN_REPAIR_LENGTH and not (slip or has_digit):
+                    continue  # "rest" is no slip of "west"
+                if distance == 2 and candidate[0] != word[0]:
+                    continue
+                best, best_distance = candidate, distance
+        return best
+
     def __call__(self, instruction: str) -> str:
-        """``"move teh red obect  to the LFET"`` -> ``"move the red object to the left"``; punctuation stays."""
+        """``"Move teh red obect  to the LFET"`` -> ``"move the red object to the left"``."""
         text = " ".join(instruction.lower().split())
         return _WORD.sub(lambda match: self.repair(match.group(0)), text)

@@ -1,10 +1,12 @@
 """Nearest-example retrieval for the few-shot prompt: TF-IDF over character n-grams and words.
 
-A 135M-parameter model does not reason its way from "blue ends up on red's right" to ``left_of``, but it copies
-the pattern of a worked example that reads almost the same. So for each instruction the prompt shows the
-examples of the bank (labelled paraphrases from the generator's ``bank`` split, never ``eval``) that are most
+A 135M-parameter model does not reason its way from "blue ends up on red's right" to ``left_of``, but it
+can follow the pattern of a worked example that reads almost the same. So for each instruction the prompt
+shows the bank examples (labelled paraphrases from the generator's ``bank`` split, never ``eval``) most
 similar to it. Similarity is cosine over TF-IDF weights of character 3- to 5-grams (robust to inflection and
-typos) plus word unigrams and bigrams (which keep "left" and "right" apart in otherwise equal sentences).
+typos), words, word bigrams and ordered word pairs up to SKIP_WINDOW apart ("left ... red" vs "left ...
+blue": who is the reference). Each feature's IDF is scaled by how much it tells the labels apart in the bank,
+so object nouns and verbs, which occur with every relation, do not decide which examples are shown.
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 CHAR_NGRAM_SIZES = (3, 4, 5)
-WORD_WEIGHT = 2.0  # a word feature counts this much more than a character n-gram
+WORD_WEIGHT = 1.0  # weight of a word or word-bigram feature relative to one character n-gram
+SKIP_WINDOW = 6  # ordered word pairs at most this many positions apart ("left ... red" vs "left ... blue")
 _WORD = re.compile(r"[a-z]+")
 
 
@@ -38,12 +41,15 @@ def features(text: str) -> Counter[str]:
         bag.update(padded[i:i + size] for i in range(len(padded) - size + 1))
     for word in words:
         bag[f"w:{word}"] += WORD_WEIGHT
-    for first, second in zip(words, words[1:]):
+    for first, second in zip(words, words[1:], strict=False):
         bag[f"b:{first}_{second}"] += WORD_WEIGHT
+    for i, first in enumerate(words):
+        for second in words[i + 2:i + 1 + SKIP_WINDOW]:
+            bag[f"s:{first}_{second}"] += 1.0
     return bag
 
 
-LABEL_SMOOTHING = 1.0  # pseudo-count per label when estimating p(label | feature)
+LABEL_SMOOTHING = 3.0  # pseudo-count per label when estimating p(label | feature)
 
 
 def _label_focus(counts: Counter[str], labels: Sequence[str]) -> float:
@@ -70,7 +76,7 @@ class ExampleIndex:
         bags = [features(example.instruction) for example in self.examples]
         document_frequency = Counter(feature for bag in bags for feature in bag)
         label_counts: dict[str, Counter[str]] = defaultdict(Counter)
-        for bag, example in zip(bags, self.examples):
+        for bag, example in zip(bags, self.examples, strict=True):
             for feature in bag:
                 label_counts[feature][example.relation] += 1
         labels = sorted({example.relation for example in self.examples})

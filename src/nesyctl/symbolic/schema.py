@@ -1,9 +1,10 @@
 """The symbolic output space Z (paper Eq. 10) as JSON: schemas, GBNF grammars and strict validators.
 
 The language model may only answer ``{"relation": LABEL}`` with LABEL one of the four relations or ``none``
-(for the LLM-only baseline: ``{"x": INT, "y": INT}`` inside the workspace). Three views of the same space live
-here so they cannot drift apart: a JSON schema (for servers that take one), a GBNF grammar (for llama.cpp, which
-constrains decoding token by token) and a validator that every reply passes through, constrained or not.
+(for the LLM-only baseline: ``{"x": INT, "y": INT}`` inside the workspace). Three views of the same space
+live here so they cannot drift apart: a JSON schema (for servers that take one), a GBNF grammar (for
+llama.cpp, which constrains decoding token by token) and a validator that every reply passes through,
+constrained or not.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ RELATION_SCHEMA: dict = {
 
 COORDINATE_SCHEMA: dict = {
     "type": "object",
-    "properties": {key: {"type": "integer", "minimum": 0, "maximum": COORDINATE_MAX} for key in COORDINATE_KEYS},
+    "properties": {key: {"type": "integer", "minimum": 0, "maximum": COORDINATE_MAX}
+                   for key in COORDINATE_KEYS},
     "required": list(COORDINATE_KEYS),
     "additionalProperties": False,
 }

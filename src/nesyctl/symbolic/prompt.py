@@ -1,0 +1,71 @@
+"""The structured prompt q_t = <T_nl, psi(s_t)> (paper Eq. 9) for the relation and coordinate reasoners.
+
+Layout, chosen for a tiny model and for the KV cache::
+
+    <task line>                                  fixed: cached once per process
+    Instruction: <worked example>                retrieved for this instruction: fixed for an episode
+    {"relation": "<label>"}
+    ...
+    Instruction: <the instruction>               fixed for an episode
+    State: blue=(400, 400) red=(370, 430)        psi(s_t): changes every step, so it comes last
+    {"relation": "                               the answer, scored or generated from here
+
+The worked examples are the most similar ones last (a small model copies what it saw most recently). In the
+control loop only the state line and the answer are evaluated at each step. The state names blue first
+because blue does not move during an episode, so its digits stay cached too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from nesyctl.relations import LABELS
+
+RELATION_TASK = (
+    "Each instruction says where the red marker must go relative to the blue marker: "
+    f"{', '.join(LABELS[:-1])}, or {LABELS[-1]} if it names no such place.\n\n"
+)
+COORDINATE_TASK = (
+    "Each instruction says where the red marker must go relative to the blue marker. The workspace is "
+    "800 x 800 pixels, x grows to the right and y grows downward. Answer with the pixel position the red "
+    "marker should move to.\n\n"
+)
+INSTRUCTION_TAG = "Instruction: "
+STATE_TAG = "State: "
+RELATION_ANSWER_PREFIX = '{"relation": "'  # the scored choices continue the prompt from here
+
+
+def serialize_state(state: Sequence[float]) -> str:
+    """psi(s): ``blue=(x_b, y_b) red=(x_r, y_r)`` in whole pixels (paper Eq. 9; state order as in Eq. 1)."""
+    x_r, y_r, x_b, y_b = (round(float(value)) for value in state)
+    return f"blue=({x_b}, {y_b}) red=({x_r}, {y_r})"
+
+
+def relation_example(instruction: str, relation: str) -> str:
+    """One worked example: the instruction and its JSON answer."""
+    return f'{INSTRUCTION_TAG}{instruction}\n{RELATION_ANSWER_PREFIX}{relation}"}}\n\n'
+
+
+def relation_prompt(instruction: str, state: Sequence[float], examples: Sequence[tuple[str, str]],
+                    with_answer_prefix: bool = True) -> str:
+    """The relation prompt; ``examples`` are (instruction, label) pairs, most similar last.
+
+    With ``with_answer_prefix`` the prompt ends inside the JSON answer, ready for the labels to be scored;
+    without, it ends after the state line and the model writes the whole JSON object (grammar-constrained).
+    """
+    shots = "".join(relation_example(text, label) for text, label in examples)
+    query = f"{INSTRUCTION_TAG}{instruction}\n{STATE_TAG}{serialize_state(state)}\n"
+    return RELATION_TASK + shots + query + (RELATION_ANSWER_PREFIX if with_answer_prefix else "")
+
+
+def coordinate_example(instruction: str, state: Sequence[float], target: tuple[int, int]) -> str:
+    """One worked example of the LLM-only baseline: instruction, state and the target pixel as JSON."""
+    return (f"{INSTRUCTION_TAG}{instruction}\n{STATE_TAG}{serialize_state(state)}\n"
+            f'{{"x": {target[0]}, "y": {target[1]}}}\n\n')
+
+
+def coordinate_prompt(instruction: str, state: Sequence[float],
+                      examples: Sequence[tuple[str, Sequence[float], tuple[int, int]]]) -> str:
+    """The LLM-only baseline's prompt; it ends after the state line, the model writes the JSON target."""
+    shots = "".join(coordinate_example(text, shot_state, target) for text, shot_state, target in examples)
+    return COORDINATE_TASK + shots + f"{INSTRUCTION_TAG}{instruction}\n{STATE_TAG}{serialize_state(state)}\n"

@@ -1,0 +1,146 @@
+"""The symbolic reasoning layer (paper Sec. 3.3): instruction + psi(s) -> one relation in Z, as checked JSON.
+
+    >>> from nesyctl.llm import get_backend
+    >>> reasoner = RelationReasoner(get_backend("smollm2"))
+    >>> reasoner.decide("Move the red object above the blue object", (370, 430, 400, 400)).relation
+    'above'
+
+The language model is the reasoner. Around it: the instruction's surface is normalized (casing, typos), the
+most similar worked examples of the bank are put in the prompt, and then
+
+* on a backend that scores (in-process llama.cpp, servers that return log-probs) the five labels are ranked
+  by likelihood as continuations of ``{"relation": "``: the JSON is valid by construction and the softmax over
+  the labels is the confidence; below ``min_confidence`` the answer is ``none``;
+* otherwise the model writes the JSON under the GBNF grammar (or the JSON schema), greedy and seeded.
+
+Every reply is validated (strict JSON, label in Z). An invalid one is counted, retried once, and then
+returned with ``valid=False`` and relation ``none``, on which the policy holds still.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+
+from nesyctl.errors import ConfigError
+from nesyctl.llm import Backend, Request
+from nesyctl.relations import LABELS, NO_RELATION
+from nesyctl.symbolic.bank import DEFAULT_BANK_SEED, DEFAULT_BANK_SIZE, ExampleBank, load_bank
+from nesyctl.symbolic.prompt import relation_prompt
+from nesyctl.symbolic.schema import RELATION_SCHEMA, parse_relation, relation_grammar, relation_json
+
+MAX_ATTEMPTS = 2  # one try and one retry (task brief: invalid output is retried once)
+ANSWER_MAX_TOKENS = 16  # '{"relation": "right_of"}' is 9-10 tokens in both embedded models
+
+
+@dataclass(frozen=True)
+class RelationDecision:
+    """One symbolic decision z_t (paper Eq. 10)."""
+
+    relation: str  # "right_of" | "left_of" | "above" | "below" | "none"
+    confidence: float | None  # probability of the chosen label where the backend gives likelihoods
+    valid: bool  # False when the model's output was invalid even after one retry
+    latency_ms: float
+    attempts: int
+    raw: str  # the model's JSON text, e.g. '{"relation": "above"}'
+
+
+@dataclass(frozen=True)
+class ReasonerOptions:
+    """Options of :class:`RelationReasoner`; the defaults are measured (benchmarks/bench_symbolic.py)."""
+
+    examples: int = 6  # worked examples retrieved from the bank per instruction (0: none)
+    bank_size: int = DEFAULT_BANK_SIZE  # generated ``bank`` items to retrieve from
+    bank_seed: int = DEFAULT_BANK_SEED
+    min_confidence: float = 0.0  # below this probability of the best label, answer ``none``
+    normalize: bool = True  # repair casing and typos before the model reads the instruction
+    use_scoring: bool = True  # rank the labels by likelihood when the backend can (else: generate)
+    max_tokens: int = ANSWER_MAX_TOKENS  # generation budget for the JSON answer
+    seed: int = 0  # passed with every request (greedy decoding, so determinism does not depend on it)
+
+    def __post_init__(self) -> None:
+        if self.examples < 0:
+            raise ConfigError(f"examples must be >= 0, got {self.examples}")
+        if self.bank_size < 1:
+            raise ConfigError(f"bank_size must be >= 1, got {self.bank_size}")
+        if not 0.0 <= self.min_confidence <= 1.0:
+            raise ConfigError(f"min_confidence must be in [0, 1] (a probability), got {self.min_confidence}")
+        if self.max_tokens < 1:
+            raise ConfigError(f"max_tokens must be >= 1, got {self.max_tokens}")
+
+    @classmethod
+    def from_kwargs(cls, owner: str, options: dict) -> ReasonerOptions:
+        known = {field.name for field in fields(cls)}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise ConfigError(f"unknown {owner} option(s) {', '.join(unknown)}; "
+                              f"known: {', '.join(sorted(known))}")
+        return cls(**options)
+
+
+class RelationReasoner:
+    """Maps (instruction, state) to a :class:`RelationDecision` with one language model."""
+
+    def __init__(self, backend: Backend, **options: object) -> None:
+        self.backend = backend
+        self.options = ReasonerOptions.from_kwargs(type(self).__name__, options)
+        self._bank: ExampleBank | None = None
+        self._examples_for: dict[str, tuple[str, list[tuple[str, str]]]] = {}  # instruction -> prompt parts
+
+    @property
+    def bank(self) -> ExampleBank:
+        if self._bank is None:
+            self._bank = load_bank(self.options.bank_size, self.options.bank_seed)
+        return self._bank
+
+    def prepare(self, instruction: str) -> tuple[str, list[tuple[str, str]]]:
+        """The normalized instruction and its retrieved examples (memoized: the same for every step)."""
+        if instruction not in self._examples_for:
+            normalize = self.bank.normalizer if self.options.normalize else _collapse_spaces
+            text = normalize(instruction)
+            shots = self.bank.nearest(text, self.options.examples) if self.options.examples else []
+            self._examples_for[instruction] = (text, shots)
+        return self._examples_for[instruction]
+
+    def decide(self, instruction: str, state: Sequence[float]) -> RelationDecision:
+        """The relation the instruction asks for, given the current state s_t."""
+        start = time.perf_counter()
+        text, shots = self.prepare(instruction)
+        scoring = self.options.use_scoring and self.backend.supports_scoring
+        prompt = relation_prompt(text, state, shots, with_answer_prefix=scoring)
+        raw = ""
+        for attempt in range(1, MAX_ATTEMPTS + 1):
+            if scoring:
+                relation, confidence, raw = self._score(prompt)
+            else:
+                raw = self.backend.execute(self._generation_request(prompt)).text
+                relation, confidence = parse_relation(raw), None
+            if relation is not None:
+                return RelationDecision(relation, confidence, True, _elapsed_ms(start), attempt, raw.strip())
+        return RelationDecision(NO_RELATION, None, False, _elapsed_ms(start), MAX_ATTEMPTS, raw)
+
+    def _score(self, prompt: str) -> tuple[str | None, float | None, str]:
+        """The most likely label (``none`` below min_confidence), or None when the reply has no scores."""
+        response = self.backend.execute(Request(prompt=prompt, choices=LABELS, seed=self.options.seed))
+        probabilities = response.choice_probabilities()
+        if set(probabilities) != set(LABELS):  # a server that returned no log-probs: an invalid reply
+            return None, None, response.text
+        best = max(LABELS, key=probabilities.__getitem__)
+        if probabilities[best] < self.options.min_confidence:
+            best = NO_RELATION
+        return best, probabilities[best], relation_json(best)
+
+    def _generation_request(self, prompt: str) -> Request:
+        constraint = ({"grammar": relation_grammar()} if self.backend.supports_grammar
+                      else {"json_schema": RELATION_SCHEMA})
+        return Request(prompt=prompt, max_tokens=self.options.max_tokens, temperature=0.0,
+                       seed=self.options.seed, stop=("\n",), **constraint)
+
+
+def _collapse_spaces(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _elapsed_ms(start: float) -> float:
+    return (time.perf_counter() - start) * 1000.0
