@@ -35,6 +35,7 @@ EVAL_SEED = 1
 STATE_SEED = 7
 SERVER_START_S = 180.0
 P95 = 0.95
+HTTP_MODEL = "smollm2"  # the in-process model whose GGUF the agreement check serves over HTTP
 
 
 def percentile(values: list[float], share: float) -> float:
@@ -58,15 +59,19 @@ def accuracy(reasoner: RelationReasoner, name: str, items: list[dict]) -> None:
 
 
 def control_loop(reasoner: RelationReasoner, items: list[dict], steps: int, label: str) -> None:
-    """``steps`` decisions in episodes of 20 steps: first-decision and per-step latency, invalid count."""
+    """``steps`` decisions in episodes of 20 steps: first-decision and per-step latency, invalid count.
+
+    As in an episode, blue stays where it is and red moves (to a random place each step).
+    """
     rng = random.Random(STATE_SEED)
     per_episode = 20
     first, later, invalid, done = [], [], 0, 0
     for item in items:
         if done >= steps:
             break
+        blue = random_state(rng)[2:]
         for step in range(min(per_episode, steps - done)):
-            decision = reasoner.decide(item["instruction"], random_state(rng))
+            decision = reasoner.decide(item["instruction"], (*random_state(rng)[:2], *blue))
             (first if step == 0 else later).append(decision.latency_ms)
             invalid += not decision.valid
             done += 1
@@ -127,11 +132,13 @@ def main() -> None:
     parser.add_argument("--eval-items", type=int, default=200)
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--http-items", type=int, default=40)
+    parser.add_argument("--score-mode", default="first_token", choices=("first_token", "sum"),
+                        help="in-process scoring of the labels (llama.cpp backend option score_mode)")
     args = parser.parse_args()
 
-    backend = get_backend(args.model)
+    backend = get_backend(args.model, score_mode=args.score_mode)
     reasoner = RelationReasoner(backend)
-    print(f"model {args.model}: {backend.describe().get('model_path')}")
+    print(f"model {args.model} (score_mode={args.score_mode}): {backend.describe().get('model_path')}")
     accuracy(reasoner, "dev file", load_instructions(DEV_FILE))
     eval_items = generate(args.eval_items, EVAL_SEED, split="eval")
     accuracy(reasoner, "generator eval split", eval_items)
@@ -140,7 +147,7 @@ def main() -> None:
     if args.steps:
         control_loop(RelationReasoner(backend, use_scoring=False), loop_items, args.steps // 4,
                      "grammar generation")
-    if args.http_items and args.model == "smollm2":
+    if args.http_items and args.model == HTTP_MODEL:
         http_agreement(reasoner, backend.describe()["model_path"], eval_items[:args.http_items])
 
 

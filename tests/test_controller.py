@@ -55,7 +55,7 @@ def test_training_is_deterministic_and_learns():
     config = ControllerConfig(hidden_sizes=(32,))
     small = TrainConfig(samples=4096, epochs=3, batch_size=512)
     first, second = train_controller(config, small), train_controller(config, small)
-    for a, b in zip(first.model.state_dict().values(), second.model.state_dict().values()):
+    for a, b in zip(first.model.state_dict().values(), second.model.state_dict().values(), strict=True):
         torch.testing.assert_close(a, b, rtol=0, atol=0)
     untrained = DeltaController(config)
     from nesyctl.controller.train import validation_error

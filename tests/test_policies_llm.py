@@ -61,7 +61,8 @@ def test_llm_only_moves_by_predicted_coordinates_in_the_unbounded_env(smollm2_ba
     policy = LLMOnlyPolicy(CoordinateReasoner(smollm2_backend), "smollm2")
     assert not policy.bounded
     record = run_episode(make_env(bounded=False, horizon=3), policy, seed=1, options={"relation": "left_of"})
-    assert 1 <= record.steps <= 3 and record.llm_calls >= record.steps
+    assert 1 <= record.steps <= 3 and record.llm_calls + record.repeated_queries >= record.steps
+    assert len(record.decision_ms) == record.steps - record.repeated_queries
     assert all(max(abs(a[0]), abs(a[1])) <= rel.WORKSPACE_SIZE for a in record.actions)
     assert all(0 <= x <= rel.WORKSPACE_SIZE and 0 <= y <= rel.WORKSPACE_SIZE for x, y in record.trajectory)
 
@@ -79,3 +80,15 @@ def test_rule_baseline_follows_its_keyword_parse():
     record = run_episode(make_env(), make_policy("rule+dl"), seed=2,
                          options={"relation": "below", "instruction": "put red under blue"})
     assert record.success and record.model == "keyword" and record.llm_calls == 0
+
+
+def test_an_exact_repeated_query_is_answered_from_memory(smollm2_backend):
+    from nesyctl.symbolic import CoordinateReasoner
+
+    reasoner = CoordinateReasoner(smollm2_backend)
+    state = [120.0, 300.0, 500.0, 300.0]
+    first = reasoner.predict("Move the red object to the left of the blue object", state)
+    again = reasoner.predict("Move the red object to the left of the blue object", state)
+    moved = reasoner.predict("Move the red object to the left of the blue object", [121.0, 300.0, 500.0, 300.0])
+    assert first.attempts >= 1 and again.attempts == 0 and moved.attempts >= 1
+    assert again.target == first.target and again.raw == first.raw

@@ -32,7 +32,7 @@ def test_dl_only_reaches_every_benchmark_goal_within_one_step_of_the_bound(dl_po
 
 def test_distance_decreases_monotonically_and_records_every_step(dl_policy):
     record = run_episode(make_env(), dl_policy, seed=11, options={"relation": "left_of"})
-    assert all(b <= a for a, b in zip(record.distances, record.distances[1:]))
+    assert all(b <= a for a, b in zip(record.distances, record.distances[1:], strict=False))
     assert record.relations == ["left_of"] * record.steps
     assert record.normalized_distances[0] == pytest.approx(1.0) and record.normalized_distances[-1] == 0.0
     assert record.llm_calls == 0 and record.method == "dl" and record.model == "-"

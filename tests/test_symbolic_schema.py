@@ -55,7 +55,7 @@ def test_prompt_puts_the_state_after_the_instruction_and_ends_in_the_answer():
     assert prompt.endswith(f"Instruction: move red up\nState: {serialize_state((370, 430, 400, 400))}\n"
                            f"{RELATION_ANSWER_PREFIX}")
     assert prompt.index("put red left of blue") < prompt.index("move red up")
-    assert serialize_state((370.4, 429.6, 400, 400)) == "blue=(400, 400) red=(370, 430)"
+    assert serialize_state((370.4, 429.6, 400, 400)) == "blue 400 400 red 370 430"
 
 
 def test_edit_distance_counts_swaps_as_one():

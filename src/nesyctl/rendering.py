@@ -29,7 +29,7 @@ def draw_workspace(state: np.ndarray, relation: str, path: np.ndarray, margin: f
         image[inside, :] = GOAL
     image[:: RENDER_PX // 8, :] = np.minimum(image[:: RENDER_PX // 8, :], GRID)  # a 100 px grid
     image[:, :: RENDER_PX // 8] = np.minimum(image[:, :: RENDER_PX // 8], GRID)
-    for start, end in zip(path[:-1], path[1:]):
+    for start, end in zip(path[:-1], path[1:], strict=True):
         for t in np.linspace(0.0, 1.0, 24):
             _disc(image, start + t * (end - start), 3.0, PATH, scale)
     _disc(image, state[2:4], MARKER_RADIUS_PX, BLUE, scale)

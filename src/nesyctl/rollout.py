@@ -37,6 +37,7 @@ class EpisodeRecord:
     llm_calls: int = 0
     invalid_llm_outputs: int = 0
     decision_ms: list[float] = field(default_factory=list)
+    repeated_queries: int = 0  # LLM-only steps whose exact query had been answered already
     relations: list[str] = field(default_factory=list)  # the symbolic label behind each step
     wall_ms: float = 0.0
 
@@ -76,5 +77,6 @@ def run_episode(env: gym.Env, policy: Policy, seed: int, options: dict[str, Any]
     stats = policy.stats
     record.llm_calls, record.invalid_llm_outputs = stats.llm_calls, stats.invalid_llm_outputs
     record.decision_ms, record.relations = list(stats.decision_ms), list(stats.relations)
+    record.repeated_queries = stats.repeated_queries
     record.wall_ms = (time.perf_counter() - started) * 1000.0
     return record

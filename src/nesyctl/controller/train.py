@@ -20,7 +20,6 @@ from nesyctl.controller.model import ControllerConfig, DeltaController, encode
 from nesyctl.errors import ConfigError
 
 
-
 @dataclass
 class TrainConfig:
     """Everything that determines the trained weights."""

@@ -57,8 +57,9 @@ class LlamaCppOptions(Options):
                                  description=f"threads for prompts (default: all cores, or ${THREADS_ENV})")
     n_batch: int = Field(512, ge=8, description="tokens evaluated per llama.cpp batch")
     score_mode: Literal["sum", "first_token"] = Field(
-        "sum", description="'sum': log-probability of all of a choice's tokens; 'first_token': of the first "
-        "token only, when the choices' first tokens differ (no choice tokens evaluated)")
+        "first_token", description="'first_token' (default, measured faster: 97 vs 182 ms per step for Gemma): "
+        "log-probability of the first token only, when the choices' first tokens differ (else as 'sum'); "
+        "'sum': of all of a choice's tokens")
 
 
 @dataclass

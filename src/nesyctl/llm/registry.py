@@ -28,7 +28,7 @@ from nesyctl.llm.llamacpp import LlamaCppBackend
 from nesyctl.llm.openai_compat import OLLAMA_PORT, OpenAICompatBackend
 from nesyctl.llm.presets import PRESETS, normalize_base_url
 
-DEFAULT_MODEL = "smollm2"  # the embedded model used when none is named; one constant, changed after measuring
+DEFAULT_MODEL = "gemma3-270m"  # the embedded default: more accurate than smollm2 on varied phrasings (README)
 GGUF_PREFIX = "gguf"
 OPENAI_MODEL_SEPARATOR = "#"
 PROBE_TIMEOUT_S = 0.5

@@ -27,6 +27,7 @@ class PolicyStats:
     llm_calls: int = 0
     invalid_llm_outputs: int = 0
     decision_ms: list[float] = field(default_factory=list)
+    repeated_queries: int = 0  # steps answered from memory because the query repeated exactly (LLM-only)
     relations: list[str] = field(default_factory=list)  # the symbolic decision behind each step, if any
 
 

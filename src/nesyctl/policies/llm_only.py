@@ -10,7 +10,9 @@ from nesyctl.policies.base import Policy
 class LLMOnlyPolicy(Policy):
     """Displacement = predicted (x, y) - current red position, bounded only by the workspace (paper Sec. 4.1.3).
 
-    Needs `make_env(bounded=False)`. An invalid prediction (after the reasoner's one retry) holds still.
+    Needs `make_env(bounded=False)`. An invalid prediction (after the reasoner's one retry) holds still. A step
+    whose query repeats an earlier one exactly (same instruction, same serialized state) reuses the model's greedy
+    answer; it counts in `stats.repeated_queries`, not in `llm_calls` or `decision_ms`.
     """
 
     name = "llm"
@@ -27,9 +29,12 @@ class LLMOnlyPolicy(Policy):
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         decision = self.reasoner.predict(self.instruction, observation)
-        self.stats.llm_calls += decision.attempts
-        self.stats.invalid_llm_outputs += decision.attempts - 1 + (0 if decision.valid else 1)
-        self.stats.decision_ms.append(decision.latency_ms)
+        if decision.attempts == 0:  # an exact repeat of an earlier query, answered from the reasoner's memory
+            self.stats.repeated_queries += 1
+        else:
+            self.stats.llm_calls += decision.attempts
+            self.stats.invalid_llm_outputs += decision.attempts - 1 + (0 if decision.valid else 1)
+            self.stats.decision_ms.append(decision.latency_ms)
         self.stats.relations.append("coordinates")
         if not decision.valid or decision.target is None:
             return np.zeros(2)

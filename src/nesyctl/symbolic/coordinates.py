@@ -11,8 +11,9 @@ serialization as the relation reasoner, examples with correct targets for each r
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from nesyctl.errors import ConfigError
 from nesyctl.llm import Backend, Request
@@ -23,6 +24,7 @@ from nesyctl.symbolic.reasoner import MAX_ATTEMPTS
 from nesyctl.symbolic.schema import COORDINATE_SCHEMA, coordinate_grammar, parse_coordinates
 
 COORDINATE_MAX_TOKENS = 24  # '{"x": 450, "y": 400}' is about 14 tokens
+MEMORY_SIZE = 4096  # repeated prompts remembered (an exact repeat gets the same greedy answer)
 TARGET_CLEARANCE_PX = 20  # the examples aim this far past the goal line, not onto it
 
 # (instruction, state) of the worked examples: one per relation and one without a relation.
@@ -54,7 +56,7 @@ class CoordinateDecision:
     target: tuple[float, float] | None  # absolute (x, y), None when the output stayed invalid
     valid: bool
     latency_ms: float
-    attempts: int
+    attempts: int  # model calls made for this decision; 0 when it was a repeated query answered from memory
     raw: str
 
 
@@ -71,11 +73,29 @@ class CoordinateReasoner:
         self.seed = seed
         self._examples = [(text, state, example_target(relation, state))
                           for relation, text, state in _EXAMPLE_SITUATIONS]
+        self._answers: OrderedDict[str, CoordinateDecision] = OrderedDict()
 
     def predict(self, instruction: str, state: Sequence[float]) -> CoordinateDecision:
+        """The model's target for this instruction and state.
+
+        Decoding is greedy, so an exact repeat of a prompt (a marker that did not move, or a cycle between
+        states) gets the answer the model already gave: it is returned with ``attempts=0`` instead of being
+        sent again. This keeps a stuck LLM-only episode from costing T full generations.
+        """
         start = time.perf_counter()
         text = load_bank().normalizer(instruction) if self.normalize else instruction
         prompt = coordinate_prompt(text, state, self._examples)
+        if prompt in self._answers:
+            self._answers.move_to_end(prompt)
+            return replace(self._answers[prompt], attempts=0, latency_ms=_elapsed_ms(start))
+        decision = self._ask(prompt, start)
+        if decision.valid:
+            self._answers[prompt] = decision
+            if len(self._answers) > MEMORY_SIZE:
+                self._answers.popitem(last=False)
+        return decision
+
+    def _ask(self, prompt: str, start: float) -> CoordinateDecision:
         constraint = ({"grammar": coordinate_grammar()} if self.backend.supports_grammar
                       else {"json_schema": COORDINATE_SCHEMA})
         raw = ""

@@ -26,6 +26,13 @@ BASE_VOCABULARY = frozenset([  # words every instruction may use, whatever the b
     "does",
 ])
 
+# Single-word shades of the two marker colours, read as the colour itself (general English, not a list of
+# the generator's words): the model and the retrieval then see "red"/"blue" whatever shade was named.
+SHADES = {
+    **dict.fromkeys(("crimson", "scarlet", "ruby", "vermilion", "vermillion", "carmine", "maroon"), "red"),
+    **dict.fromkeys(("navy", "azure", "cobalt", "sapphire", "cerulean", "ultramarine"), "blue"),
+}
+
 
 def edit_distance(first: str, second: str, limit: int) -> int:
     """Optimal-string-alignment distance (insert, delete, substitute, swap two), capped at limit + 1."""
@@ -57,7 +64,7 @@ def _is_small_slip(word: str, candidate: str) -> bool:
 
 
 class Normalizer:
-    """Lower-cases, collapses spaces and repairs misspelt words against a vocabulary.
+    """Lower-cases, collapses spaces, names shades by their colour and repairs misspelt words.
 
     A word is repaired only when it is unknown and one frequent word of the vocabulary (a *target*: relation
     words, marker words, function words) is within a small slip of it, so rarer real words ("counter",
@@ -83,6 +90,8 @@ class Normalizer:
 
     def repair(self, word: str) -> str:
         """The target word that ``word`` is a slip of, if ``word`` is unknown; otherwise ``word`` itself."""
+        if word in SHADES:
+            return SHADES[word]
         if word in self.vocabulary or word.isdigit() or len(word) < MIN_REPAIR_LENGTH - 1:
             return word
         if word not in self._cache:

@@ -31,6 +31,7 @@ from nesyctl.symbolic.prompt import relation_prompt
 from nesyctl.symbolic.schema import RELATION_SCHEMA, parse_relation, relation_grammar, relation_json
 
 MAX_ATTEMPTS = 2  # one try and one retry (task brief: invalid output is retried once)
+MEMO_LIMIT = 4096  # instructions whose normalized text and examples are kept (one episode reuses one)
 ANSWER_MAX_TOKENS = 16  # '{"relation": "right_of"}' is 9-10 tokens in both embedded models
 
 
@@ -53,7 +54,7 @@ class ReasonerOptions:
     examples: int = 6  # worked examples retrieved from the bank per instruction (0: none)
     bank_size: int = DEFAULT_BANK_SIZE  # generated ``bank`` items to retrieve from
     bank_seed: int = DEFAULT_BANK_SEED
-    min_confidence: float = 0.0  # below this probability of the best label, answer ``none``
+    min_confidence: float = 0.4  # below this probability of the best label, answer ``none`` (measured)
     normalize: bool = True  # repair casing and typos before the model reads the instruction
     use_scoring: bool = True  # rank the labels by likelihood when the backend can (else: generate)
     max_tokens: int = ANSWER_MAX_TOKENS  # generation budget for the JSON answer
@@ -97,6 +98,8 @@ class RelationReasoner:
     def prepare(self, instruction: str) -> tuple[str, list[tuple[str, str]]]:
         """The normalized instruction and its retrieved examples (memoized: the same for every step)."""
         if instruction not in self._examples_for:
+            if len(self._examples_for) >= MEMO_LIMIT:
+                self._examples_for.clear()
             normalize = self.bank.normalizer if self.options.normalize else _collapse_spaces
             text = normalize(instruction)
             shots = self.bank.nearest(text, self.options.examples) if self.options.examples else []
