@@ -125,3 +125,11 @@ def test_summarize_has_the_fields_the_run_command_prints():
     assert summary["invalid_llm_outputs"] == 1
     assert summary["mean_decision_ms"] == pytest.approx(20.0)
     assert summary["mean_wall_ms"] == 100.0
+
+
+def test_wilson_interval_ends_are_exact_for_zero_and_all_successes():
+    from nesyctl.metrics import wilson_interval
+
+    assert wilson_interval(0, 3)[0] == 0.0 and wilson_interval(3, 3)[1] == 1.0
+    lo, hi = wilson_interval(1, 3)
+    assert lo <= 1 / 3 <= hi

@@ -40,7 +40,9 @@ def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float
     centre = (proportion + z2 / (2 * trials)) / denominator
     spread = proportion * (1 - proportion) / trials + z2 / (4 * trials * trials)
     half_width = z * math.sqrt(spread) / denominator
-    return (max(0.0, centre - half_width), min(1.0, centre + half_width))
+    low = 0.0 if successes == 0 else max(0.0, centre - half_width)  # exact ends: float error leaves ~1e-17
+    high = 1.0 if successes == trials else min(1.0, centre + half_width)
+    return (low, high)
 
 
 def mean_std(values: Iterable[float]) -> tuple[float, float]:

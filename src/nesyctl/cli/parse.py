@@ -38,22 +38,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def read_instructions(path: Path) -> list[str]:
     """The ``instruction`` of every non-empty JSON line of ``path``; a bad line is a ConfigError."""
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as error:
-        raise ConfigError(f"cannot read {path}: {error.strerror}; pass an existing JSON-lines file") from None
-    instructions = []
-    for number, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            item = json.loads(line)
-        except json.JSONDecodeError:
-            raise ConfigError(f"{path}:{number}: not a JSON object; each line must be one") from None
-        if not isinstance(item, dict) or not isinstance(item.get(INSTRUCTION_FIELD), str):
-            raise ConfigError(f"{path}:{number}: needs a string field {INSTRUCTION_FIELD!r}")
-        instructions.append(item[INSTRUCTION_FIELD])
-    return instructions
+    from nesyctl.language import load_instructions
+
+    return [item["instruction"] for item in load_instructions(path, labelled=False)]
 
 
 def handler(args: argparse.Namespace) -> int:

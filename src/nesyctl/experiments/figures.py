@@ -184,7 +184,8 @@ def success_intervals(results: aggregate.Results, folder: Path) -> Path:
     for position, cell in enumerate(cells):
         lo, hi = cell["success_ci95"]
         rate = cell["success_rate"]
-        axis.errorbar([rate], [position], xerr=[[rate - lo], [hi - rate]], fmt="o", capsize=3,
+        below, above = max(0.0, rate - lo), max(0.0, hi - rate)  # float error can put rate a hair outside
+        axis.errorbar([rate], [position], xerr=[[below], [above]], fmt="o", capsize=3,
                       color=colour(cell["method"]))
     names = [f"{c['relation']} | {label(c['method'])} | {c['model']} (n={c['episodes']})" for c in cells]
     axis.set_yticks(range(len(cells)), names, fontsize="small")

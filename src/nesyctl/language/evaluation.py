@@ -40,8 +40,10 @@ def _number(value: float) -> float | None:
     return None if math.isnan(value) else value
 
 
-def load_instructions(path: str | Path) -> list[dict]:
+def load_instructions(path: str | Path, labelled: bool = True) -> list[dict]:
     """Read a JSONL file of ``{"instruction": str, "relation": label, "category": str (optional)}``.
+
+    With ``labelled=False`` only ``instruction`` is required (what ``nesyctl parse --input`` reads).
 
     Blank lines are skipped. A bad line raises ``ConfigError`` naming the file, the line and the problem.
     """
@@ -53,24 +55,26 @@ def load_instructions(path: str | Path) -> list[dict]:
     items = []
     for number, line in enumerate(lines, start=1):
         if line.strip():
-            items.append(_parse_line(line, f"{path}:{number}"))
+            items.append(_parse_line(line, f"{path}:{number}", labelled))
     if not items:
         raise ConfigError(f"{path}: no instructions found; expected one JSON object per line")
     return items
 
 
-def _parse_line(line: str, where: str) -> dict:
+def _parse_line(line: str, where: str, labelled: bool = True) -> dict:
     try:
         item = json.loads(line)
     except json.JSONDecodeError as error:
         raise ConfigError(f"{where}: not valid JSON ({error.msg} at column {error.colno})") from error
     if not isinstance(item, dict):
         raise ConfigError(f"{where}: expected a JSON object, got {type(item).__name__}")
-    missing = [name for name in REQUIRED_FIELDS if name not in item]
+    missing = [name for name in REQUIRED_FIELDS[: None if labelled else 1] if name not in item]
     if missing:
         raise ConfigError(f"{where}: missing field {', '.join(map(repr, missing))}")
     if not isinstance(item["instruction"], str):
         raise ConfigError(f"{where}: 'instruction' must be a string")
+    if not labelled:
+        return {"instruction": item["instruction"]}
     if item["relation"] not in LABELS:
         raise ConfigError(f"{where}: relation {item['relation']!r} is not one of {', '.join(LABELS)}")
     category = item.get("category", "uncategorized")
