@@ -10,14 +10,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 from nesyctl.errors import ConfigError
 from nesyctl.language.evaluation import PARSE_STATE
 from nesyctl.relations import WORKSPACE_SIZE
 
-INSTRUCTION_FIELD = "instruction"
 LATENCY_DIGITS = 1
 CONFIDENCE_DIGITS = 4
 
@@ -61,5 +59,4 @@ def handler(args: argparse.Namespace) -> int:
         print(json.dumps({"instruction": instruction, "relation": decision.relation, "valid": decision.valid,
                           "confidence": confidence, "latency_ms": round(decision.latency_ms, LATENCY_DIGITS),
                           "model": spec}), flush=True)
-    sys.stdout.flush()
     return 0

@@ -30,6 +30,12 @@ class PolicyStats:
     repeated_queries: int = 0  # steps answered from memory because the query repeated exactly (LLM-only)
     relations: list[str] = field(default_factory=list)  # the symbolic decision behind each step, if any
 
+    def count_decision(self, attempts: int, valid: bool, latency_ms: float) -> None:
+        """Book one reasoner decision: each attempt is a model call, each failed attempt an invalid output."""
+        self.llm_calls += attempts
+        self.invalid_llm_outputs += attempts - 1 + (0 if valid else 1)
+        self.decision_ms.append(latency_ms)
+
 
 class Policy(ABC):
     """Maps the 4-d observation (x_r, y_r, x_b, y_b) to a bounded delta action (dx, dy)."""

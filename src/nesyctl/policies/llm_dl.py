@@ -44,9 +44,7 @@ class LLMDLPolicy(ControllerPolicy):
 
     def decide(self, observation: np.ndarray) -> str | None:
         decision = self.reasoner.decide(self.instruction, observation)
-        self.stats.llm_calls += decision.attempts
-        self.stats.invalid_llm_outputs += decision.attempts - 1 + (0 if decision.valid else 1)
-        self.stats.decision_ms.append(decision.latency_ms)
+        self.stats.count_decision(decision.attempts, decision.valid, decision.latency_ms)
         return decision.relation if decision.valid else None
 
     def _needs_decision(self, observation: np.ndarray) -> bool:

@@ -32,9 +32,7 @@ class LLMOnlyPolicy(Policy):
         if decision.attempts == 0:  # an exact repeat of an earlier query, answered from the reasoner's memory
             self.stats.repeated_queries += 1
         else:
-            self.stats.llm_calls += decision.attempts
-            self.stats.invalid_llm_outputs += decision.attempts - 1 + (0 if decision.valid else 1)
-            self.stats.decision_ms.append(decision.latency_ms)
+            self.stats.count_decision(decision.attempts, decision.valid, decision.latency_ms)
         self.stats.relations.append("coordinates")
         if not decision.valid or decision.target is None:
             return np.zeros(2)
