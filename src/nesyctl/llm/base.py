@@ -124,6 +124,7 @@ class Backend(ABC):
         self.spec = spec
         self.model_name = model_name
         self.options = options
+        self.specialization: str | None = None  # a prompt format the model was fine-tuned on, if any
 
     @abstractmethod
     def execute(self, request: Request) -> Response:
@@ -139,6 +140,7 @@ class Backend(ABC):
             "sha256": None,
             "base_url": None,
             "options": self.options.model_dump(),
+            "specialization": self.specialization,
         }
 
     def __repr__(self) -> str:

@@ -14,6 +14,7 @@ backend object made for them; a lock serializes calls to one model.
 
 from __future__ import annotations
 
+import ctypes
 import os
 import threading
 from collections.abc import Sequence
@@ -25,6 +26,7 @@ from pydantic import Field
 
 from nesyctl.errors import ConfigError, ModelNotFoundError
 from nesyctl.llm.base import Backend, Options, Request, Response, file_sha256, longest_common_prefix
+from nesyctl.llm.gguf_check import check_lora_adapter
 from nesyctl.llm.grammars import ROOT_RULE, schema_gbnf
 from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context
 from nesyctl.llm.templates import ChatRenderer
@@ -56,6 +58,8 @@ class LlamaCppOptions(Options):
     n_threads_batch: int = Field(default_factory=default_threads, ge=1,
                                  description=f"threads for prompts (default: all cores, or ${THREADS_ENV})")
     n_batch: int = Field(512, ge=8, description="tokens evaluated per llama.cpp batch")
+    lora_path: str | None = Field(None, description="a LoRA adapter (.gguf, e.g. from `nesyctl specialize`) "
+                                  "applied on top of the model")
     score_mode: Literal["sum", "first_token"] = Field(
         "first_token", description="'first_token' (default, measured faster: 97 vs 182 ms per step for Gemma): "
         "log-probability of the first token only, when the choices' first tokens differ (else as 'sum'); "
@@ -68,6 +72,7 @@ class _LoadedModel:
 
     llm: Any
     scorer: ChoiceScorer
+    specialization: str | None = None  # the prompt format a LoRA adapter was trained on (its metadata)
     lock: threading.Lock = field(default_factory=threading.Lock)
     checked_grammars: set[str] = field(default_factory=set)
 
@@ -86,7 +91,9 @@ def _import_llama_cpp() -> Any:
 
 def load_model(path: Path, options: LlamaCppOptions) -> _LoadedModel:
     """The process-wide warm instance of the GGUF file at ``path`` for these load options."""
-    key = (str(path.resolve()), options.n_ctx, options.n_threads, options.n_threads_batch, options.n_batch)
+    lora = _adapter_path(options.lora_path)
+    key = (str(path.resolve()), options.n_ctx, options.n_threads, options.n_threads_batch, options.n_batch,
+           str(lora) if lora else None)
     with _MODELS_LOCK:
         if key not in _MODELS:
             llama_cpp = _import_llama_cpp()
@@ -94,11 +101,38 @@ def load_model(path: Path, options: LlamaCppOptions) -> _LoadedModel:
                 with multi_sequence_context(llama_cpp):
                     llm = llama_cpp.Llama(
                         model_path=str(path), n_ctx=options.n_ctx, n_threads=options.n_threads,
-                        n_threads_batch=options.n_threads_batch, n_batch=options.n_batch, verbose=False)
+                        n_threads_batch=options.n_threads_batch, n_batch=options.n_batch,
+                        lora_path=str(lora) if lora else None, verbose=False)
             except ValueError as error:  # llama-cpp-python raises ValueError for unreadable model files
-                raise ModelNotFoundError(f"cannot load GGUF model {path}: {error}") from None
-            _MODELS[key] = _LoadedModel(llm=llm, scorer=ChoiceScorer(llm, llama_cpp))
+                what = f"LoRA adapter {lora} on " if lora and "LoRA" in str(error) else ""
+                raise ModelNotFoundError(f"cannot load {what}GGUF model {path}: {error}") from None
+            _MODELS[key] = _LoadedModel(llm=llm, scorer=ChoiceScorer(llm, llama_cpp),
+                                        specialization=_adapter_metadata(llama_cpp, llm, SPECIALIZATION_KEY))
         return _MODELS[key]
+
+
+SPECIALIZATION_KEY = "nesyctl.specialization"  # written by nesyctl.specialize into the adapter file
+
+
+def _adapter_path(lora_path: str | None) -> Path | None:
+    if lora_path is None:
+        return None
+    path = Path(lora_path).expanduser()
+    if not path.is_file():
+        raise ModelNotFoundError(f"LoRA adapter {path} does not exist; pass lora_path= with a .gguf adapter file "
+                                 "(`nesyctl specialize` writes one)")
+    check_lora_adapter(path)  # llama.cpp may crash on a corrupt adapter instead of raising
+    return path.resolve()
+
+
+def _adapter_metadata(llama_cpp: Any, llm: Any, key: str) -> str | None:
+    """A string value of the loaded adapter's GGUF metadata, or None (no adapter, or no such key)."""
+    adapter = getattr(llm, "_lora_adapter", None)
+    if adapter is None:
+        return None
+    buffer = ctypes.create_string_buffer(256)
+    length = llama_cpp.llama_adapter_meta_val_str(adapter, key.encode("utf-8"), buffer, len(buffer))
+    return buffer.value.decode("utf-8") if length >= 0 else None
 
 
 class LlamaCppBackend(Backend):
@@ -118,6 +152,7 @@ class LlamaCppBackend(Backend):
         self.path = path
         self.expected_sha256 = expected_sha256
         self.loaded = load_model(path, options)
+        self.specialization = self.loaded.specialization
         self.renderer = ChatRenderer.for_model(self.loaded.llm)
 
     # ---- the one method --------------------------------------------------------------------------------
@@ -137,6 +172,9 @@ class LlamaCppBackend(Backend):
     def describe(self) -> dict[str, Any]:
         info = super().describe()
         info.update(model_path=str(self.path), sha256=self.expected_sha256 or file_sha256(self.path))
+        if self.options.lora_path:
+            info.update(lora_path=self.options.lora_path, lora_sha256=file_sha256(self.options.lora_path),
+                        specialization=self.specialization)
         return info
 
     # ---- generation ----------------------------------------------------------------------------------

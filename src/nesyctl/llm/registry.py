@@ -2,8 +2,9 @@
 
 Specs:
 
-* ``smollm2``, ``gemma3-270m`` - the models that install from PyPI (:mod:`nesyctl.llm.embedded`);
-* ``gguf:PATH`` - any GGUF file, run in-process by llama.cpp;
+* ``gemma3-270m-nesy`` (default), ``smollm2``, ``gemma3-270m`` - the models that install from PyPI
+  (:mod:`nesyctl.llm.embedded`);
+* ``gguf:PATH`` - any GGUF file, run in-process by llama.cpp; ``gguf:PATH?lora=ADAPTER`` adds a LoRA adapter;
 * ``PRESET:MODEL`` for the OpenAI-compatible servers in :data:`nesyctl.llm.presets.PRESETS`
   (``ollama:``, ``llama-server:``, ``vllm:``, ``lmstudio:``, ``llama-cpp-python:``), and
   ``openai:BASE_URL#MODEL`` for any other such server.
@@ -28,7 +29,8 @@ from nesyctl.llm.llamacpp import LlamaCppBackend
 from nesyctl.llm.openai_compat import OLLAMA_PORT, OpenAICompatBackend
 from nesyctl.llm.presets import PRESETS, normalize_base_url
 
-DEFAULT_MODEL = "gemma3-270m"  # the embedded default: more accurate than smollm2 on varied phrasings (README)
+DEFAULT_MODEL = "gemma3-270m-nesy"  # the embedded default: Gemma 3 270M with nesyctl's relation adapter (README)
+LORA_MARKER = "?lora="  # gguf:BASE.gguf?lora=ADAPTER.gguf applies a LoRA adapter to a GGUF file
 GGUF_PREFIX = "gguf"
 OPENAI_MODEL_SEPARATOR = "#"
 PROBE_TIMEOUT_S = 0.5
@@ -60,8 +62,8 @@ _CACHE_LOCK = threading.Lock()
 
 def known_specs() -> list[str]:
     """What a spec may be, for error messages."""
-    return [*embedded.EMBEDDED_MODELS, f"{GGUF_PREFIX}:PATH", *(f"{name}:MODEL" for name in PRESETS
-                                                                if name != "openai"), "openai:BASE_URL#MODEL"]
+    servers = [f"{name}:MODEL" for name in PRESETS if name != "openai"]
+    return [*embedded.EMBEDDED_MODELS, f"{GGUF_PREFIX}:PATH[{LORA_MARKER}ADAPTER]", *servers, "openai:BASE_URL#MODEL"]
 
 
 def get_backend(spec: str | None = None, **options: Any) -> Backend:
@@ -80,6 +82,9 @@ def get_backend(spec: str | None = None, **options: Any) -> Backend:
 
 def _make(spec: str, prefix: str, separator: str, rest: str, options: dict[str, Any]) -> Backend:
     if spec in embedded.EMBEDDED_MODELS:
+        adapter = embedded.adapter_path(spec)
+        if adapter is not None and "lora_path" not in options:
+            options = {**options, "lora_path": str(adapter)}
         parsed = LlamaCppBackend.parse_options(spec, options)
         return LlamaCppBackend(spec, embedded.model_path(spec), parsed, model_name=spec,
                                expected_sha256=embedded.expected_sha256(spec))
@@ -87,8 +92,11 @@ def _make(spec: str, prefix: str, separator: str, rest: str, options: dict[str, 
         raise UnknownModelError(f"unknown model {spec!r}; known: {', '.join(known_specs())} "
                                 "(see `nesyctl models`)")
     if prefix == GGUF_PREFIX:
+        path, marker, adapter = rest.partition(LORA_MARKER)  # gguf:BASE.gguf?lora=ADAPTER.gguf
+        if marker:
+            options = {**options, "lora_path": adapter}
         parsed = LlamaCppBackend.parse_options(spec, options)
-        return LlamaCppBackend(spec, Path(rest), parsed)
+        return LlamaCppBackend(spec, Path(path), parsed)
     if prefix not in PRESETS:
         raise UnknownModelError(f"unknown model prefix {prefix!r} in {spec!r}; known: "
                                 f"{', '.join(known_specs())} (see `nesyctl models`)")

@@ -32,6 +32,9 @@ COORDINATE_TASK = (
 )
 INSTRUCTION_TAG = "Instruction: "
 STATE_TAG = "State: "
+# A model fine-tuned by ``nesyctl specialize`` reads the bare query (no task line, no examples); the tag names
+# that prompt format and is written into the adapter file, so a backend can say which format it was trained on.
+SPECIALIZED_RELATION_FORMAT = "nesyctl-relation-v1"
 RELATION_ANSWER_PREFIX = '{"relation": "'  # the scored choices continue the prompt from here
 
 
@@ -51,15 +54,21 @@ def relation_example(instruction: str, relation: str) -> str:
 
 
 def relation_prompt(instruction: str, state: Sequence[float], examples: Sequence[tuple[str, str]],
-                    with_answer_prefix: bool = True) -> str:
+                    with_answer_prefix: bool = True, task: str = RELATION_TASK) -> str:
     """The relation prompt; ``examples`` are (instruction, label) pairs, most similar last.
 
     With ``with_answer_prefix`` the prompt ends inside the JSON answer, ready for the labels to be scored;
     without, it ends after the state line and the model writes the whole JSON object (grammar-constrained).
+    ``task=""`` with no examples is the specialized format (:data:`SPECIALIZED_RELATION_FORMAT`).
     """
     shots = "".join(relation_example(text, label) for text, label in examples)
     query = f"{INSTRUCTION_TAG}{instruction}\n{STATE_TAG}{serialize_state(state)}\n"
-    return RELATION_TASK + shots + query + (RELATION_ANSWER_PREFIX if with_answer_prefix else "")
+    return task + shots + query + (RELATION_ANSWER_PREFIX if with_answer_prefix else "")
+
+
+def specialized_relation_prompt(instruction: str, state: Sequence[float], with_answer_prefix: bool = True) -> str:
+    """The prompt of :data:`SPECIALIZED_RELATION_FORMAT`: the query alone, as the adapter was trained on it."""
+    return relation_prompt(instruction, state, (), with_answer_prefix, task="")
 
 
 def coordinate_example(instruction: str, state: Sequence[float], target: tuple[int, int]) -> str:

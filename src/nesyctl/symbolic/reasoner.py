@@ -5,8 +5,13 @@
     >>> reasoner.decide("Move the red object above the blue object", (370, 430, 400, 400)).relation
     'above'
 
-The language model is the reasoner. Around it: the instruction's surface is normalized (casing, typos), the
-most similar worked examples of the bank are put in the prompt, and then
+The language model is the reasoner. Around it: the instruction's surface is normalized (casing, typos), and
+
+* a model fine-tuned on the relation prompt (``backend.specialization``, e.g. the default
+  ``gemma3-270m-nesy``) reads the bare query, ``Instruction: ...`` and ``State: ...``, with no examples;
+* any other model gets the most similar worked examples of the bank in its prompt (few-shot).
+
+Then
 
 * on a backend that scores (in-process llama.cpp, servers that return log-probs) the five labels are ranked
   by likelihood as continuations of ``{"relation": "``: the JSON is valid by construction and the softmax over
@@ -22,14 +27,17 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
+from typing import Literal
 
 from nesyctl.errors import ConfigError
 from nesyctl.llm import Backend, Request
 from nesyctl.relations import LABELS, NO_RELATION
 from nesyctl.symbolic.bank import DEFAULT_BANK_SEED, DEFAULT_BANK_SIZE, ExampleBank, load_bank
-from nesyctl.symbolic.prompt import relation_prompt
+from nesyctl.symbolic.prompt import SPECIALIZED_RELATION_FORMAT, relation_prompt, specialized_relation_prompt
 from nesyctl.symbolic.schema import RELATION_SCHEMA, parse_relation, relation_grammar, relation_json
 
+SPECIALIZED_MIN_CONFIDENCE = 0.5
+FEW_SHOT_MIN_CONFIDENCE = 0.4
 MAX_ATTEMPTS = 2  # one try and one retry (task brief: invalid output is retried once)
 MEMO_LIMIT = 4096  # instructions whose normalized text and examples are kept (one episode reuses one)
 ANSWER_MAX_TOKENS = 16  # '{"relation": "right_of"}' is 9-10 tokens in both embedded models
@@ -54,18 +62,24 @@ class ReasonerOptions:
     examples: int = 6  # worked examples retrieved from the bank per instruction (0: none)
     bank_size: int = DEFAULT_BANK_SIZE  # generated ``bank`` items to retrieve from
     bank_seed: int = DEFAULT_BANK_SEED
-    min_confidence: float = 0.4  # below this probability of the best label, answer ``none`` (measured)
+    # below this probability of the best label, answer ``none``; None: 0.5 for a specialized model ("more
+    # likely than not"), 0.4 for few-shot prompting (measured on the dev set)
+    min_confidence: float | None = None
     normalize: bool = True  # repair casing and typos before the model reads the instruction
     use_scoring: bool = True  # rank the labels by likelihood when the backend can (else: generate)
     max_tokens: int = ANSWER_MAX_TOKENS  # generation budget for the JSON answer
     seed: int = 0  # passed with every request (greedy decoding, so determinism does not depend on it)
+    # "auto": the bare specialized prompt when the backend was fine-tuned on it (gemma3-270m-nesy), else few-shot
+    prompt_format: Literal["auto", "few_shot", "specialized"] = "auto"
 
     def __post_init__(self) -> None:
+        if self.prompt_format not in ("auto", "few_shot", "specialized"):
+            raise ConfigError(f"prompt_format must be auto, few_shot or specialized, got {self.prompt_format!r}")
         if self.examples < 0:
             raise ConfigError(f"examples must be >= 0, got {self.examples}")
         if self.bank_size < 1:
             raise ConfigError(f"bank_size must be >= 1, got {self.bank_size}")
-        if not 0.0 <= self.min_confidence <= 1.0:
+        if self.min_confidence is not None and not 0.0 <= self.min_confidence <= 1.0:
             raise ConfigError(f"min_confidence must be in [0, 1] (a probability), got {self.min_confidence}")
         if self.max_tokens < 1:
             raise ConfigError(f"max_tokens must be >= 1, got {self.max_tokens}")
@@ -86,6 +100,11 @@ class RelationReasoner:
     def __init__(self, backend: Backend, **options: object) -> None:
         self.backend = backend
         self.options = ReasonerOptions.from_kwargs(type(self).__name__, options)
+        self.specialized = (self.options.prompt_format == "specialized" or (
+            self.options.prompt_format == "auto" and backend.specialization == SPECIALIZED_RELATION_FORMAT))
+        default_confidence = SPECIALIZED_MIN_CONFIDENCE if self.specialized else FEW_SHOT_MIN_CONFIDENCE
+        self.min_confidence = (default_confidence if self.options.min_confidence is None
+                               else self.options.min_confidence)
         self._bank: ExampleBank | None = None
         self._examples_for: dict[str, tuple[str, list[tuple[str, str]]]] = {}  # instruction -> prompt parts
 
@@ -102,7 +121,8 @@ class RelationReasoner:
                 self._examples_for.clear()
             normalize = self.bank.normalizer if self.options.normalize else _collapse_spaces
             text = normalize(instruction)
-            shots = self.bank.nearest(text, self.options.examples) if self.options.examples else []
+            retrieve = self.options.examples and not self.specialized  # a fine-tuned model reads no examples
+            shots = self.bank.nearest(text, self.options.examples) if retrieve else []
             self._examples_for[instruction] = (text, shots)
         return self._examples_for[instruction]
 
@@ -111,7 +131,8 @@ class RelationReasoner:
         start = time.perf_counter()
         text, shots = self.prepare(instruction)
         scoring = self.options.use_scoring and self.backend.supports_scoring
-        prompt = relation_prompt(text, state, shots, with_answer_prefix=scoring)
+        prompt = (specialized_relation_prompt(text, state, with_answer_prefix=scoring) if self.specialized
+                  else relation_prompt(text, state, shots, with_answer_prefix=scoring))
         raw = ""
         for attempt in range(1, MAX_ATTEMPTS + 1):
             if scoring:
@@ -130,7 +151,7 @@ class RelationReasoner:
         if set(probabilities) != set(LABELS):  # a server that returned no log-probs: an invalid reply
             return None, None, response.text
         best = max(LABELS, key=probabilities.__getitem__)
-        if probabilities[best] < self.options.min_confidence:
+        if probabilities[best] < self.min_confidence:
             best = NO_RELATION
         return best, probabilities[best], relation_json(best)
 

@@ -1,0 +1,59 @@
+"""LoRA adapters as GGUF files that llama.cpp applies on top of a quantized base model.
+
+A PEFT LoRA layer adds ``(alpha / r) * B @ A @ x`` to a linear layer ``W @ x``. llama.cpp reads the pair as
+tensors ``<gguf name>.lora_a`` (shape r x in) and ``<gguf name>.lora_b`` (out x r) with the key
+``adapter.lora.alpha``, the layout llama.cpp's own ``convert_lora_to_gguf.py`` writes. This module writes that
+layout directly from the trained tensors, so no llama.cpp checkout is needed.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from nesyctl.errors import ConfigError
+
+# Hugging Face module name -> GGUF tensor name, for the linear layers of one transformer block
+HF_TO_GGUF = {
+    "self_attn.q_proj": "attn_q", "self_attn.k_proj": "attn_k", "self_attn.v_proj": "attn_v",
+    "self_attn.o_proj": "attn_output", "mlp.gate_proj": "ffn_gate", "mlp.up_proj": "ffn_up",
+    "mlp.down_proj": "ffn_down",
+}
+# PEFT's saved names end in lora_A.weight; its live state_dict adds the adapter's name: lora_A.default.weight
+_PEFT_NAME = re.compile(r"(?:.*\.)?layers\.(\d+)\.(\w+\.\w+)\.lora_([AB])(?:\.\w+)?\.weight$")
+
+
+def gguf_tensor_name(peft_name: str) -> str:
+    """``base_model.model.model.layers.3.mlp.up_proj.lora_A.weight`` -> ``blk.3.ffn_up.weight.lora_a``."""
+    match = _PEFT_NAME.match(peft_name)
+    if match is None or match.group(2) not in HF_TO_GGUF:
+        raise ConfigError(f"cannot map LoRA tensor {peft_name!r} to a GGUF name; adapt only the linear layers "
+                          f"{', '.join(HF_TO_GGUF)}")
+    block, module, side = match.groups()
+    return f"blk.{block}.{HF_TO_GGUF[module]}.weight.lora_{side.lower()}"
+
+
+def write_lora_gguf(path: str | Path, tensors: Mapping[str, np.ndarray], alpha: float, architecture: str,
+                    name: str, metadata: Mapping[str, str] | None = None) -> Path:
+    """Write PEFT-named LoRA ``tensors`` as a llama.cpp adapter file at ``path`` (float16, sorted names)."""
+    import gguf
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    writer = gguf.GGUFWriter(str(path), architecture)
+    writer.add_type(gguf.GGUFType.ADAPTER)
+    writer.add_string(gguf.Keys.Adapter.TYPE, "lora")
+    writer.add_float32(gguf.Keys.Adapter.LORA_ALPHA, float(alpha))
+    writer.add_name(name)
+    for key, value in sorted((metadata or {}).items()):
+        writer.add_string(f"nesyctl.{key}", value)
+    for peft_name in sorted(tensors):
+        writer.add_tensor(gguf_tensor_name(peft_name), np.ascontiguousarray(tensors[peft_name], dtype=np.float16))
+    writer.write_header_to_file()
+    writer.write_kv_data_to_file()
+    writer.write_tensors_to_file()
+    writer.close()
+    return path

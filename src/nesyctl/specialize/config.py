@@ -1,0 +1,34 @@
+"""Hyper-parameters of a relation adapter (kept apart from the training code, which imports torch)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from nesyctl.errors import ConfigError
+
+TARGET_MODULES = ("q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj")
+
+
+@dataclass(frozen=True)
+class SpecializeConfig:
+    """Hyper-parameters of the shipped adapter (README, "Specialized default model")."""
+
+    examples: int = 6000  # generated bank instructions
+    steps: int = 300
+    batch_size: int = 8
+    learning_rate: float = 5e-4
+    warmup_steps: int = 20
+    rank: int = 16
+    alpha: float = 32.0
+    dropout: float = 0.05
+    first_layer: int = 6  # adapt blocks first_layer.. only: backprop stops there, half the training time
+    seed: int = 0
+    threads: int = 2
+    target_modules: tuple[str, ...] = field(default=TARGET_MODULES)
+
+    def __post_init__(self) -> None:
+        for name in ("examples", "steps", "batch_size", "rank", "threads"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.learning_rate <= 0 or not 0 <= self.dropout < 1 or self.first_layer < 0:
+            raise ConfigError("learning_rate must be > 0, dropout in [0, 1) and first_layer >= 0")

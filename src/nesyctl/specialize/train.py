@@ -1,0 +1,129 @@
+"""LoRA fine-tuning of a GGUF base model on :mod:`nesyctl.specialize.data`, written as a GGUF adapter.
+
+The base is read from its GGUF file by transformers (dequantized to float32: the adapter is trained against the
+very weights llama.cpp will run). Only the label tokens carry loss. The prompts are short, so the batch is
+left-padded and the output layer (262k rows for Gemma) is applied to the answer positions only.
+Deterministic for a given config on one machine (seeded, fixed thread count).
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+
+from nesyctl import __version__
+from nesyctl.errors import ConfigError
+from nesyctl.llm.base import file_sha256
+from nesyctl.specialize.adapter_gguf import write_lora_gguf
+from nesyctl.specialize.config import SpecializeConfig
+from nesyctl.specialize.data import TrainingExample, training_examples
+from nesyctl.symbolic.prompt import SPECIALIZED_RELATION_FORMAT
+
+INSTALL_HINT = "pip install 'nesyctl[specialize]' (transformers and peft)"
+
+
+def _import_training_stack():
+    try:
+        import peft
+        import torch
+        import transformers
+    except ImportError as error:
+        raise ConfigError(f"nesyctl specialize needs {error.name}: {INSTALL_HINT}") from None
+    return torch, transformers, peft
+
+
+def load_base(gguf_path: Path, threads: int):
+    """Tokenizer and float32 model of a GGUF file, through transformers' GGUF reader."""
+    torch, transformers, _ = _import_training_stack()
+    torch.set_num_threads(threads)
+    kwargs = {"gguf_file": gguf_path.name}
+    tokenizer = transformers.AutoTokenizer.from_pretrained(str(gguf_path.parent), **kwargs)
+    model = transformers.AutoModelForCausalLM.from_pretrained(str(gguf_path.parent), dtype=torch.float32, **kwargs)
+    return tokenizer, model
+
+
+def _batch(torch, tokenizer, rows: list[TrainingExample]):
+    """Left-padded ids, mask, positions and the answer labels (aligned to the last positions)."""
+    encoded = [(tokenizer(row.prompt).input_ids, tokenizer(row.answer, add_special_tokens=False).input_ids)
+               for row in rows]
+    length = max(len(p) + len(a) for p, a in encoded)
+    answer_length = max(len(a) for _, a in encoded)
+    ids = torch.zeros(len(rows), length, dtype=torch.long)
+    mask = torch.zeros(len(rows), length, dtype=torch.long)
+    labels = torch.full((len(rows), answer_length), -100, dtype=torch.long)
+    for i, (prompt, answer) in enumerate(encoded):
+        sequence = prompt + answer
+        ids[i, length - len(sequence):] = torch.tensor(sequence)
+        mask[i, length - len(sequence):] = 1
+        labels[i, answer_length - len(answer):] = torch.tensor(answer)
+    positions = (mask.cumsum(1) - 1).clamp(min=0)
+    return ids, mask, positions, labels
+
+
+def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConfig | None = None,
+                  log: Callable[[str], None] = print) -> dict:
+    """Fine-tune, write the adapter GGUF at ``out``, and return its summary (also stored in the file)."""
+    config = config or SpecializeConfig()
+    torch, _, peft = _import_training_stack()
+    base_gguf = Path(base_gguf).expanduser()
+    if not base_gguf.is_file():
+        raise ConfigError(f"base model {base_gguf} does not exist; pass --base with a .gguf file")
+    random.seed(config.seed)
+    torch.manual_seed(config.seed)
+    tokenizer, model = load_base(base_gguf, config.threads)
+    layers = list(range(config.first_layer, model.config.num_hidden_layers))
+    lora = peft.LoraConfig(r=config.rank, lora_alpha=config.alpha, lora_dropout=config.dropout,
+                           target_modules=list(config.target_modules), layers_to_transform=layers)
+    model = peft.get_peft_model(model, lora)
+    causal_lm = model.base_model.model
+    examples = training_examples(config.examples, config.seed)
+    order = random.Random(config.seed)
+    optimizer = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad],
+                                  lr=config.learning_rate, weight_decay=0.0)
+    schedule = torch.optim.lr_scheduler.LambdaLR(optimizer, lambda step: min(1.0, (step + 1) / config.warmup_steps)
+                                                 * max(0.05, 1.0 - step / config.steps))
+    model.train()
+    start, pool, losses = time.perf_counter(), [], []
+    for step in range(config.steps):
+        rows = []
+        while len(rows) < config.batch_size:
+            if not pool:
+                pool = list(range(len(examples)))
+                order.shuffle(pool)
+            rows.append(examples[pool.pop()])
+        ids, mask, positions, labels = _batch(torch, tokenizer, rows)
+        hidden = causal_lm.model(input_ids=ids, attention_mask=mask, position_ids=positions).last_hidden_state
+        logits = causal_lm.lm_head(hidden[:, -labels.shape[1] - 1:-1])  # position t predicts token t + 1
+        loss = torch.nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]), labels.reshape(-1),
+                                                 ignore_index=-100)
+        loss.backward()
+        optimizer.step()
+        schedule.step()
+        optimizer.zero_grad()
+        losses.append(float(loss.detach()))
+        if step % 20 == 0 or step == config.steps - 1:
+            log(f"step {step + 1}/{config.steps}  loss {losses[-1]:.4f}  {time.perf_counter() - start:.0f} s")
+    summary = {"format": SPECIALIZED_RELATION_FORMAT, "nesyctl_version": __version__, "config": asdict(config),
+               "base_model": base_gguf.name, "base_sha256": file_sha256(base_gguf),
+               "final_loss": sum(losses[-20:]) / len(losses[-20:]), "train_seconds": time.perf_counter() - start}
+    tensors = {name: value.detach().cpu().numpy() for name, value in model.state_dict().items() if "lora_" in name}
+    architecture = _gguf_architecture(model.config.model_type)
+    write_lora_gguf(out, tensors, config.alpha, architecture, name=Path(out).stem,
+                    metadata={"specialization": SPECIALIZED_RELATION_FORMAT, "summary": _json(summary)})
+    return summary
+
+
+def _gguf_architecture(model_type: str) -> str:
+    """transformers' model type -> llama.cpp's architecture name (the ones our adapters are tested on)."""
+    names = {"gemma3_text": "gemma3", "gemma3": "gemma3", "llama": "llama", "qwen2": "qwen2"}
+    if model_type not in names:
+        raise ConfigError(f"no GGUF architecture known for model type {model_type!r}; known: {', '.join(names)}")
+    return names[model_type]
+
+
+def _json(value: dict) -> str:
+    import json
+    return json.dumps(value, sort_keys=True)

@@ -1,0 +1,107 @@
+"""The relation adapter: its GGUF layout, its training data, and the shipped adapter run by llama.cpp."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nesyctl.errors import ConfigError, ModelNotFoundError
+from nesyctl.specialize.adapter_gguf import gguf_tensor_name, write_lora_gguf
+from nesyctl.specialize.config import SpecializeConfig
+from nesyctl.specialize.data import training_examples
+from nesyctl.symbolic.prompt import RELATION_ANSWER_PREFIX, SPECIALIZED_RELATION_FORMAT
+
+DEV_FILE = Path(__file__).resolve().parents[2] / "shared" / "data" / "instructions_dev.jsonl"
+EVAL_FILE = Path(__file__).resolve().parents[1] / "data" / "eval_varied.jsonl"
+
+
+def test_peft_names_map_to_llama_cpp_names():
+    assert gguf_tensor_name("base_model.model.model.layers.3.mlp.up_proj.lora_A.weight") == "blk.3.ffn_up.weight.lora_a"
+    assert gguf_tensor_name("model.layers.17.self_attn.o_proj.lora_B.weight") == "blk.17.attn_output.weight.lora_b"
+    with pytest.raises(ConfigError, match="cannot map LoRA tensor"):
+        gguf_tensor_name("base_model.model.lm_head.lora_A.weight")
+
+
+def test_adapter_file_has_the_layout_llama_cpp_reads(tmp_path):
+    import gguf
+
+    a, b = np.arange(8, dtype=np.float32).reshape(2, 4), np.ones((6, 2), dtype=np.float32)
+    path = write_lora_gguf(tmp_path / "a.gguf", {"model.layers.0.self_attn.q_proj.lora_A.weight": a,
+                                                 "model.layers.0.self_attn.q_proj.lora_B.weight": b},
+                           alpha=4.0, architecture="gemma3", name="t", metadata={"specialization": "x"})
+    reader = gguf.GGUFReader(path)
+    fields = {name: field.contents() for name, field in reader.fields.items() if not name.startswith("GGUF.")}
+    assert fields["general.type"] == "adapter" and fields["adapter.type"] == "lora"
+    assert fields["adapter.lora.alpha"] == 4.0 and fields["nesyctl.specialization"] == "x"
+    tensors = {tensor.name: tensor for tensor in reader.tensors}
+    assert sorted(tensors) == ["blk.0.attn_q.weight.lora_a", "blk.0.attn_q.weight.lora_b"]
+    np.testing.assert_array_equal(np.asarray(tensors["blk.0.attn_q.weight.lora_a"].data).reshape(2, 4), a)
+    assert [int(n) for n in tensors["blk.0.attn_q.weight.lora_b"].shape] == [2, 6]  # ggml order: in, out
+
+
+def test_training_examples_are_seeded_bank_items_in_the_specialized_prompt():
+    first, again = training_examples(60, seed=3), training_examples(60, seed=3)
+    assert first == again and first != training_examples(60, seed=4)
+    held_out = {json.loads(line)["instruction"].lower() for line in EVAL_FILE.read_text().splitlines()}
+    for example in first:
+        assert example.prompt.startswith("Instruction: ") and example.prompt.endswith(RELATION_ANSWER_PREFIX)
+        assert example.answer == example.relation + '"}'
+        assert example.prompt.split("\n")[0].removeprefix("Instruction: ").lower() not in held_out
+
+
+def test_bad_config_is_one_clear_error():
+    with pytest.raises(ConfigError, match="steps must be >= 1"):
+        SpecializeConfig(steps=0)
+
+
+@pytest.fixture(scope="session")
+def nesy_backend():
+    from nesyctl.llm import get_backend
+
+    return get_backend("gemma3-270m-nesy")
+
+
+def test_shipped_adapter_is_loaded_and_announces_its_prompt_format(nesy_backend):
+    assert nesy_backend.specialization == SPECIALIZED_RELATION_FORMAT
+    info = nesy_backend.describe()
+    assert info["lora_sha256"] and info["specialization"] == SPECIALIZED_RELATION_FORMAT
+
+
+def test_specialized_model_reads_the_dev_phrasings(nesy_backend):
+    from nesyctl.language.evaluation import evaluate_parser, load_instructions
+    from nesyctl.symbolic import RelationReasoner
+
+    reasoner = RelationReasoner(nesy_backend)
+    assert reasoner.specialized
+    report = evaluate_parser(load_instructions(DEV_FILE), lambda text: _timed(reasoner, text))
+    assert report.accuracy >= 0.9, report.to_text()
+    assert report.none_recall == 1.0
+
+
+def _timed(reasoner, text):
+    decision = reasoner.decide(text, (370, 430, 400, 400))
+    return decision.relation, decision.valid, decision.latency_ms
+
+
+def test_missing_corrupt_or_truncated_adapter_is_one_clear_error(tmp_path):
+    from nesyctl.llm import get_backend
+    from nesyctl.llm.embedded import adapter_path, model_path
+
+    base = model_path("gemma3-270m")
+    with pytest.raises(ModelNotFoundError, match="LoRA adapter .* does not exist"):
+        get_backend(f"gguf:{base}?lora={tmp_path / 'none.gguf'}")
+    corrupt = tmp_path / "corrupt.gguf"
+    corrupt.write_bytes(b"GGUF" + bytes(64))  # llama.cpp itself would crash on this one
+    with pytest.raises(ModelNotFoundError, match="not a LoRA adapter"):
+        get_backend(f"gguf:{base}?lora={corrupt}")
+    shipped = adapter_path("gemma3-270m-nesy").read_bytes()
+    truncated = tmp_path / "truncated.gguf"
+    truncated.write_bytes(shipped[: len(shipped) // 2])
+    with pytest.raises(ModelNotFoundError, match="truncated"):
+        get_backend(f"gguf:{base}?lora={truncated}")
+    (tmp_path / "text.gguf").write_text("not a model")
+    with pytest.raises(ModelNotFoundError, match="not a GGUF file"):
+        get_backend(f"gguf:{base}?lora={tmp_path / 'text.gguf'}")
