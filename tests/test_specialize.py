@@ -105,3 +105,16 @@ def test_missing_corrupt_or_truncated_adapter_is_one_clear_error(tmp_path):
     (tmp_path / "text.gguf").write_text("not a model")
     with pytest.raises(ModelNotFoundError, match="not a GGUF file"):
         get_backend(f"gguf:{base}?lora={tmp_path / 'text.gguf'}")
+
+
+def test_prompt_format_and_confidence_follow_the_backend_unless_overridden(nesy_backend, smollm2_backend):
+    from nesyctl.symbolic import RelationReasoner
+    from nesyctl.symbolic.reasoner import FEW_SHOT_MIN_CONFIDENCE, SPECIALIZED_MIN_CONFIDENCE
+
+    specialized, few_shot = RelationReasoner(nesy_backend), RelationReasoner(smollm2_backend)
+    assert (specialized.specialized, specialized.min_confidence) == (True, SPECIALIZED_MIN_CONFIDENCE)
+    assert (few_shot.specialized, few_shot.min_confidence) == (False, FEW_SHOT_MIN_CONFIDENCE)
+    assert not RelationReasoner(nesy_backend, prompt_format="few_shot").specialized
+    assert RelationReasoner(nesy_backend, min_confidence=0.9).min_confidence == 0.9
+    with pytest.raises(ConfigError, match="prompt_format"):
+        RelationReasoner(nesy_backend, prompt_format="chat")

@@ -14,7 +14,9 @@ backend object made for them; a lock serializes calls to one model.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
+import io
 import os
 import threading
 from collections.abc import Sequence
@@ -97,8 +99,8 @@ def load_model(path: Path, options: LlamaCppOptions) -> _LoadedModel:
     with _MODELS_LOCK:
         if key not in _MODELS:
             llama_cpp = _import_llama_cpp()
-            try:
-                with multi_sequence_context(llama_cpp):
+            try:  # llama.cpp's load messages (one per adapted tensor with a LoRA) are not the user's business
+                with multi_sequence_context(llama_cpp), contextlib.redirect_stderr(io.StringIO()):
                     llm = llama_cpp.Llama(
                         model_path=str(path), n_ctx=options.n_ctx, n_threads=options.n_threads,
                         n_threads_batch=options.n_threads_batch, n_batch=options.n_batch,
