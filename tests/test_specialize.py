@@ -14,8 +14,9 @@ from nesyctl.specialize.config import SpecializeConfig
 from nesyctl.specialize.data import training_examples
 from nesyctl.symbolic.prompt import RELATION_ANSWER_PREFIX, SPECIALIZED_RELATION_FORMAT
 
-DEV_FILE = Path(__file__).resolve().parents[2] / "shared" / "data" / "instructions_dev.jsonl"
-EVAL_FILE = Path(__file__).resolve().parents[1] / "data" / "eval_varied.jsonl"
+DATA = Path(__file__).resolve().parents[1] / "data"
+EVAL_FILE = DATA / "eval_varied.jsonl"
+HANDWRITTEN_FILE = DATA / "handwritten_check.jsonl"  # written by hand, not by the generator
 
 
 def test_peft_names_map_to_llama_cpp_names():
@@ -70,13 +71,13 @@ def test_shipped_adapter_is_loaded_and_announces_its_prompt_format(nesy_backend)
     assert info["lora_sha256"] and info["specialization"] == SPECIALIZED_RELATION_FORMAT
 
 
-def test_specialized_model_reads_the_dev_phrasings(nesy_backend):
+def test_specialized_model_reads_handwritten_phrasings(nesy_backend):
     from nesyctl.language.evaluation import evaluate_parser, load_instructions
     from nesyctl.symbolic import RelationReasoner
 
     reasoner = RelationReasoner(nesy_backend)
     assert reasoner.specialized
-    report = evaluate_parser(load_instructions(DEV_FILE), lambda text: _timed(reasoner, text))
+    report = evaluate_parser(load_instructions(HANDWRITTEN_FILE), lambda text: _timed(reasoner, text))
     assert report.accuracy >= 0.9, report.to_text()
     assert report.none_recall == 1.0
 
