@@ -137,8 +137,13 @@ def test_table2_matches_hand_computed_improvement(report):
     assert expected_speedup > 1.5  # 25 px against 100 px steps
     assert by_model["model-a"]["speedup"] == pytest.approx(expected_speedup)
     assert by_model["model-a"]["step_reduction"] == pytest.approx(100.0 * (1 - 1 / expected_speedup))
+    # model-b's failures count T steps in the all-episodes speedup, not in the paper's AS-based one
+    steps_b = {method: [r["steps"] for r in results.cell(method, "model-b", "right_of")]
+               for method in ("llm", "llm+dl")}
+    assert by_model["model-b"]["speedup_all_episodes"] == pytest.approx(np.mean(steps_b["llm"])
+                                                                         / np.mean(steps_b["llm+dl"]))
     table2 = (folder / "report" / "table2_relative_improvement.md").read_text()
-    assert "| right_of | 0.25 ± 0.35 |" in table2
+    assert "| right_of | 0.25 ± 0.35 |" in table2 and "Speedup, all episodes" in table2
 
 
 def test_ablation_pools_all_configurations(report):

@@ -136,12 +136,17 @@ def speedup(as_llm_only: float, as_llm_dl: float) -> float:
 
 
 def relative_improvement(llm_dl: Sequence[Record], llm_only: Sequence[Record]) -> dict[str, float]:
-    """Delta SR, rho (%) and sigma of one LLM+DL cell over the LLM-only cell of the same model and task."""
+    """Delta SR, rho (%) and sigma of one LLM+DL cell over the LLM-only cell of the same model and task.
+
+    ``speedup_all_episodes`` is sigma from the mean steps over *all* episodes (failures count T): the paper's
+    sigma uses AS, which counts successful episodes only.
+    """
     as_dl, as_only = average_steps(llm_dl), average_steps(llm_only)
     return {
         "delta_success": delta_success(success_rate(llm_dl), success_rate(llm_only)),
         "step_reduction": step_reduction(as_only, as_dl),
         "speedup": speedup(as_only, as_dl),
+        "speedup_all_episodes": speedup(mean_steps(llm_only), mean_steps(llm_dl)),
     }
 
 

@@ -18,6 +18,7 @@ from nesyctl.relations import RELATIONS
 CellKey = tuple[str, str, str]  # (method, model, relation)
 ALL_TASKS = "all"  # the row that pools every relation
 LLM_ONLY, LLM_DL, DL_ONLY = "llm", "llm+dl", "dl"
+RELATIVE_METRICS = ("delta_success", "step_reduction", "speedup", "speedup_all_episodes")
 
 
 @dataclass
@@ -82,20 +83,20 @@ def relative_by_model(results: Results, relation: str) -> dict[str, dict[str, fl
 
 
 def relative_improvement_rows(results: Results) -> list[dict[str, Any]]:
-    """Table 2: per relation, mean and std across models of delta SR, step reduction (%) and speedup."""
+    """Table 2: per relation, mean and std across models of delta SR, step reduction (%) and speedups."""
     rows = []
     for relation in results.relations:
         by_model = relative_by_model(results, relation)
         if not by_model:
             continue
         row: dict[str, Any] = {"relation": relation, "models": len(by_model)}
-        for name in ("delta_success", "step_reduction", "speedup"):
+        for name in RELATIVE_METRICS:
             row[name], row[f"{name}_std"] = metrics.mean_std(v[name] for v in by_model.values())
         rows.append(row)
     if rows:
         pooled: dict[str, Any] = {"relation": ALL_TASKS, "models": len(results.models)}
         every = [v for relation in results.relations for v in relative_by_model(results, relation).values()]
-        for name in ("delta_success", "step_reduction", "speedup"):
+        for name in RELATIVE_METRICS:
             pooled[name], pooled[f"{name}_std"] = metrics.mean_std(v[name] for v in every)
         rows.append(pooled)
     return rows

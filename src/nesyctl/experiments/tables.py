@@ -110,11 +110,15 @@ def relative_improvement(results: aggregate.Results) -> Table:
     for row in aggregate.relative_improvement_rows(results):
         rows.append([row["relation"], fmt_pm(row["delta_success"], row["delta_success_std"]),
                      fmt_pm(row["step_reduction"], row["step_reduction_std"], 1),
-                     fmt_pm(row["speedup"], row["speedup_std"]), str(row["models"])])
+                     fmt_pm(row["speedup"], row["speedup_std"]),
+                     fmt_pm(row["speedup_all_episodes"], row["speedup_all_episodes_std"]), str(row["models"])])
         raw.append(row)
     return Table("table2_relative_improvement", "Table 2: relative improvement of LLM+DL",
-                 "Relative improvement of LLM+DL over LLM-only (mean ± std across models).",
-                 ["Task", "Δ Success", "Step Reduction (%)", "Speedup (×)", "Models"], rows, raw)
+                 "Relative improvement of LLM+DL over LLM-only (mean ± std across models). Step reduction and "
+                 "speedup use AS (successful episodes, as the paper); the last speedup uses mean steps over all "
+                 "episodes, where a failure counts T.",
+                 ["Task", "Δ Success", "Step Reduction (%)", "Speedup (×)", "Speedup, all episodes (×)",
+                  "Models"], rows, raw)
 
 
 def ablation(results: aggregate.Results) -> Table:
