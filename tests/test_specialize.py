@@ -32,7 +32,7 @@ def test_adapter_file_has_the_layout_llama_cpp_reads(tmp_path):
     a, b = np.arange(8, dtype=np.float32).reshape(2, 4), np.ones((6, 2), dtype=np.float32)
     path = write_lora_gguf(tmp_path / "a.gguf", {"model.layers.0.self_attn.q_proj.lora_A.weight": a,
                                                  "model.layers.0.self_attn.q_proj.lora_B.weight": b},
-                           alpha=4.0, architecture="gemma3", name="t", metadata={"specialization": "x"})
+                           alpha=4.0, architecture="gemma3", name="t", metadata={"nesyctl.specialization": "x"})
     reader = gguf.GGUFReader(path)
     fields = {name: field.contents() for name, field in reader.fields.items() if not name.startswith("GGUF.")}
     assert fields["general.type"] == "adapter" and fields["adapter.type"] == "lora"
@@ -72,19 +72,15 @@ def test_shipped_adapter_is_loaded_and_announces_its_prompt_format(nesy_backend)
 
 
 def test_specialized_model_reads_handwritten_phrasings(nesy_backend):
+    from nesyctl.cli.eval_parse import llm_decider
     from nesyctl.language.evaluation import evaluate_parser, load_instructions
     from nesyctl.symbolic import RelationReasoner
 
-    reasoner = RelationReasoner(nesy_backend)
-    assert reasoner.specialized
-    report = evaluate_parser(load_instructions(HANDWRITTEN_FILE), lambda text: _timed(reasoner, text))
+    assert RelationReasoner(nesy_backend).specialized
+    _, decide = llm_decider("gemma3-270m-nesy")  # the same warm backend (get_backend caches it)
+    report = evaluate_parser(load_instructions(HANDWRITTEN_FILE), decide)
     assert report.accuracy >= 0.9, report.to_text()
     assert report.none_recall == 1.0
-
-
-def _timed(reasoner, text):
-    decision = reasoner.decide(text, (370, 430, 400, 400))
-    return decision.relation, decision.valid, decision.latency_ms
 
 
 def test_missing_corrupt_or_truncated_adapter_is_one_clear_error(tmp_path):

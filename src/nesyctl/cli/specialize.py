@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 
 DEFAULT_OUT = "runs/specialize/gemma3-270m-nesy.gguf"
+INT_OPTIONS = ("examples", "steps", "batch_size", "rank", "first_layer", "seed", "threads")
+FLOAT_OPTIONS = ("learning_rate", "alpha", "dropout")
 
 
 def add_parser(subparsers) -> None:
@@ -22,10 +24,9 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--base", default=None, metavar="FILE.gguf",
                         help="base model file (default: the embedded gemma3-270m)")
     parser.add_argument("--out", default=DEFAULT_OUT, help="adapter file to write")
-    for name in ("examples", "steps", "batch_size", "rank", "first_layer", "seed", "threads"):
-        parser.add_argument(f"--{name.replace('_', '-')}", type=int, default=getattr(defaults, name))
-    for name in ("learning_rate", "alpha", "dropout"):
-        parser.add_argument(f"--{name.replace('_', '-')}", type=float, default=getattr(defaults, name))
+    for names, kind in ((INT_OPTIONS, int), (FLOAT_OPTIONS, float)):
+        for name in names:
+            parser.add_argument(f"--{name.replace('_', '-')}", type=kind, default=getattr(defaults, name))
     parser.set_defaults(func=run)
 
 
@@ -33,10 +34,7 @@ def run(args: argparse.Namespace) -> int:
     from nesyctl.specialize.config import SpecializeConfig
     from nesyctl.specialize.train import train_adapter
 
-    config = SpecializeConfig(examples=args.examples, steps=args.steps, batch_size=args.batch_size,
-                              learning_rate=args.learning_rate, rank=args.rank, alpha=args.alpha,
-                              dropout=args.dropout, first_layer=args.first_layer, seed=args.seed,
-                              threads=args.threads)
+    config = SpecializeConfig(**{name: getattr(args, name) for name in (*INT_OPTIONS, *FLOAT_OPTIONS)})
     base = Path(args.base) if args.base else _embedded_base()
     summary = train_adapter(base, args.out, config, log=lambda line: print(line, file=sys.stderr, flush=True))
     print(json.dumps({"adapter": args.out, **summary}, sort_keys=True))

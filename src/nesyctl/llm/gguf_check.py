@@ -13,6 +13,7 @@ from typing import BinaryIO
 
 from nesyctl.errors import ModelNotFoundError
 
+SPECIALIZATION_KEY = "nesyctl.specialization"  # the prompt format an adapter was trained on (nesyctl specialize)
 MAGIC = b"GGUF"
 DEFAULT_ALIGNMENT = 32
 _SCALARS = {0: "B", 1: "b", 2: "H", 3: "h", 4: "I", 5: "i", 6: "f", 7: "?", 10: "Q", 11: "q", 12: "d"}

@@ -15,7 +15,6 @@ backend object made for them; a lock serializes calls to one model.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import io
 import os
 import threading
@@ -28,7 +27,7 @@ from pydantic import Field
 
 from nesyctl.errors import ConfigError, ModelNotFoundError
 from nesyctl.llm.base import Backend, Options, Request, Response, file_sha256, longest_common_prefix
-from nesyctl.llm.gguf_check import check_lora_adapter
+from nesyctl.llm.gguf_check import SPECIALIZATION_KEY, check_lora_adapter
 from nesyctl.llm.grammars import ROOT_RULE, schema_gbnf
 from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context
 from nesyctl.llm.templates import ChatRenderer
@@ -93,7 +92,7 @@ def _import_llama_cpp() -> Any:
 
 def load_model(path: Path, options: LlamaCppOptions) -> _LoadedModel:
     """The process-wide warm instance of the GGUF file at ``path`` for these load options."""
-    lora = _adapter_path(options.lora_path)
+    lora, adapter_metadata = _checked_adapter(options.lora_path)
     key = (str(path.resolve()), options.n_ctx, options.n_threads, options.n_threads_batch, options.n_batch,
            str(lora) if lora else None)
     with _MODELS_LOCK:
@@ -108,33 +107,22 @@ def load_model(path: Path, options: LlamaCppOptions) -> _LoadedModel:
             except ValueError as error:  # llama-cpp-python raises ValueError for unreadable model files
                 what = f"LoRA adapter {lora} on " if lora and "LoRA" in str(error) else ""
                 raise ModelNotFoundError(f"cannot load {what}GGUF model {path}: {error}") from None
+            specialization = adapter_metadata.get(SPECIALIZATION_KEY)
             _MODELS[key] = _LoadedModel(llm=llm, scorer=ChoiceScorer(llm, llama_cpp),
-                                        specialization=_adapter_metadata(llama_cpp, llm, SPECIALIZATION_KEY))
+                                        specialization=specialization if isinstance(specialization, str) else None)
         return _MODELS[key]
 
 
-SPECIALIZATION_KEY = "nesyctl.specialization"  # written by nesyctl.specialize into the adapter file
-
-
-def _adapter_path(lora_path: str | None) -> Path | None:
+def _checked_adapter(lora_path: str | None) -> tuple[Path | None, dict[str, object]]:
+    """The resolved adapter path and its GGUF metadata, after a structural check (None, {} without one)."""
     if lora_path is None:
-        return None
+        return None, {}
     path = Path(lora_path).expanduser()
     if not path.is_file():
         raise ModelNotFoundError(f"LoRA adapter {path} does not exist; pass lora_path= with a .gguf adapter file "
                                  "(`nesyctl specialize` writes one)")
-    check_lora_adapter(path)  # llama.cpp may crash on a corrupt adapter instead of raising
-    return path.resolve()
-
-
-def _adapter_metadata(llama_cpp: Any, llm: Any, key: str) -> str | None:
-    """A string value of the loaded adapter's GGUF metadata, or None (no adapter, or no such key)."""
-    adapter = getattr(llm, "_lora_adapter", None)
-    if adapter is None:
-        return None
-    buffer = ctypes.create_string_buffer(256)
-    length = llama_cpp.llama_adapter_meta_val_str(adapter, key.encode("utf-8"), buffer, len(buffer))
-    return buffer.value.decode("utf-8") if length >= 0 else None
+    metadata = check_lora_adapter(path)  # llama.cpp may crash on a corrupt adapter instead of raising
+    return path.resolve(), metadata
 
 
 class LlamaCppBackend(Backend):

@@ -38,7 +38,8 @@ def gguf_tensor_name(peft_name: str) -> str:
 
 def write_lora_gguf(path: str | Path, tensors: Mapping[str, np.ndarray], alpha: float, architecture: str,
                     name: str, metadata: Mapping[str, str] | None = None) -> Path:
-    """Write PEFT-named LoRA ``tensors`` as a llama.cpp adapter file at ``path`` (float16, sorted names)."""
+    """Write PEFT-named LoRA ``tensors`` as a llama.cpp adapter file at ``path`` (float16, sorted names);
+    ``metadata`` holds extra string keys, e.g. ``{"nesyctl.specialization": ...}``."""
     import gguf
 
     path = Path(path)
@@ -49,7 +50,7 @@ def write_lora_gguf(path: str | Path, tensors: Mapping[str, np.ndarray], alpha: 
     writer.add_float32(gguf.Keys.Adapter.LORA_ALPHA, float(alpha))
     writer.add_name(name)
     for key, value in sorted((metadata or {}).items()):
-        writer.add_string(f"nesyctl.{key}", value)
+        writer.add_string(key, value)
     for peft_name in sorted(tensors):
         writer.add_tensor(gguf_tensor_name(peft_name), np.ascontiguousarray(tensors[peft_name], dtype=np.float16))
     writer.write_header_to_file()

@@ -8,6 +8,7 @@ Deterministic for a given config on one machine (seeded, fixed thread count).
 
 from __future__ import annotations
 
+import json
 import random
 import time
 from collections.abc import Callable
@@ -17,6 +18,7 @@ from pathlib import Path
 from nesyctl import __version__
 from nesyctl.errors import ConfigError
 from nesyctl.llm.base import file_sha256
+from nesyctl.llm.gguf_check import SPECIALIZATION_KEY
 from nesyctl.specialize.adapter_gguf import write_lora_gguf
 from nesyctl.specialize.config import SpecializeConfig
 from nesyctl.specialize.data import TrainingExample, training_examples
@@ -112,7 +114,8 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
     tensors = {name: value.detach().cpu().numpy() for name, value in model.state_dict().items() if "lora_" in name}
     architecture = _gguf_architecture(model.config.model_type)
     write_lora_gguf(out, tensors, config.alpha, architecture, name=Path(out).stem,
-                    metadata={"specialization": SPECIALIZED_RELATION_FORMAT, "summary": _json(summary)})
+                    metadata={SPECIALIZATION_KEY: SPECIALIZED_RELATION_FORMAT,
+                              "nesyctl.summary": json.dumps(summary, sort_keys=True)})
     return summary
 
 
@@ -122,8 +125,3 @@ def _gguf_architecture(model_type: str) -> str:
     if model_type not in names:
         raise ConfigError(f"no GGUF architecture known for model type {model_type!r}; known: {', '.join(names)}")
     return names[model_type]
-
-
-def _json(value: dict) -> str:
-    import json
-    return json.dumps(value, sort_keys=True)
