@@ -21,3 +21,8 @@ class ModelNotFoundError(NesyctlError):
 
 class BackendUnavailableError(NesyctlError):
     """A language-model server that is down or stopped answering within its timeout."""
+
+
+class NativeCrashError(NesyctlError):
+    """Native code (llama.cpp) died by a signal on this machine, seen in a child process before it could
+    take this process down."""

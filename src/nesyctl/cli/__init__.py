@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 from nesyctl.errors import NesyctlError
 
-COMMANDS = ("train", "run", "parse", "eval_parse", "models", "reproduce", "report", "specialize")
+COMMANDS = ("train", "run", "parse", "eval_parse", "models", "reproduce", "report", "specialize", "doctor")
 
 
 class _Parser(argparse.ArgumentParser):

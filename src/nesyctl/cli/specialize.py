@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 DEFAULT_OUT = "runs/specialize/gemma3-270m-nesy.gguf"
-INT_OPTIONS = ("examples", "steps", "batch_size", "rank", "first_layer", "seed", "threads")
+INT_OPTIONS = ("examples", "hardening_examples", "steps", "batch_size", "rank", "first_layer", "seed", "threads")
 FLOAT_OPTIONS = ("learning_rate", "alpha", "dropout")
 
 

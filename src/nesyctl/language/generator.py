@@ -36,7 +36,7 @@ import re
 from collections.abc import Iterable, Sequence
 
 from nesyctl.errors import ConfigError
-from nesyctl.language import noise
+from nesyctl.language import adversarial, noise
 from nesyctl.language import vocabulary as vocab
 from nesyctl.language.sampling import Draw, capitalize, markers, phrase, possessive
 from nesyctl.language.vocabulary import Pool
@@ -44,6 +44,10 @@ from nesyctl.relations import CANONICAL_INSTRUCTIONS, NO_RELATION, RELATIONS
 
 SPLITS = ("bank", "eval")
 CATEGORIES = ("canonical", "template", "lexical", "inverted", "noisy", "multi_clause", "unknown")
+# the hardening categories (negations, questions, injected text ...): asked for by name, never by default, so
+# that the files generated from CATEGORIES stay as they are
+ADVERSARIAL_CATEGORIES = adversarial.ADVERSARIAL_CATEGORIES
+ALL_CATEGORIES = CATEGORIES + ADVERSARIAL_CATEGORIES
 # red R blue <=> blue INVERSE[R] red: what an inverted sentence (blue as subject) must say
 INVERSE = {"right_of": "left_of", "left_of": "right_of", "above": "below", "below": "above"}
 
@@ -185,6 +189,7 @@ def _unknown(draw: Draw, _relation: str) -> str:
 _BUILDERS = {
     "canonical": _canonical, "template": _template, "lexical": _lexical, "inverted": _inverted,
     "noisy": noise.noisy_instruction, "multi_clause": _multi_clause, "unknown": _unknown,
+    **adversarial.BUILDERS,
 }
 
 
@@ -208,9 +213,9 @@ def _check(n: int, split: str, categories: Iterable[str] | None) -> tuple[str, .
     if split not in SPLITS:
         raise ConfigError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}")
     chosen = tuple(CATEGORIES if categories is None else categories)
-    unknown = sorted(set(chosen) - set(CATEGORIES))
+    unknown = sorted(set(chosen) - set(ALL_CATEGORIES))
     if unknown or not chosen:
-        raise ConfigError(f"unknown categories {unknown or '[]'}; choose from {', '.join(CATEGORIES)}")
+        raise ConfigError(f"unknown categories {unknown or '[]'}; choose from {', '.join(ALL_CATEGORIES)}")
     return tuple(dict.fromkeys(chosen))
 
 
@@ -233,6 +238,12 @@ def _one(rng: random.Random, split: str, category: str, relation: str, seen: set
     return repeat  # the category's space is exhausted (canonical): repeats within a split are allowed
 
 
+def _labels(category: str) -> list[str]:
+    if category in ADVERSARIAL_CATEGORIES:
+        return adversarial.labels_for(category)
+    return [NO_RELATION] if category == "unknown" else list(RELATIONS)
+
+
 def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] | None = None) -> list[dict]:
     """``n`` labelled instructions of ``split`` ("bank" or "eval"), the same list for the same arguments.
 
@@ -244,7 +255,7 @@ def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] |
     seen: set[str] = set()
     items = []
     for category, count in category_counts(n, chosen).items():
-        labels = [NO_RELATION] if category == "unknown" else list(RELATIONS)
+        labels = _labels(category)
         offset = rng.randrange(len(labels))
         for index in range(count):
             relation = labels[(offset + index) % len(labels)]

@@ -30,6 +30,7 @@ from nesyctl.llm.base import Backend, Options, Request, Response, file_sha256, l
 from nesyctl.llm.gguf_check import SPECIALIZATION_KEY, check_lora_adapter
 from nesyctl.llm.grammars import ROOT_RULE, schema_gbnf
 from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context
+from nesyctl.llm.preflight import ensure_runs
 from nesyctl.llm.templates import ChatRenderer
 
 INSTALL_HINT = "pip install 'llama-cpp-python[server]'"
@@ -90,14 +91,19 @@ def _import_llama_cpp() -> Any:
     return llama_cpp
 
 
-def load_model(path: Path, options: LlamaCppOptions) -> _LoadedModel:
-    """The process-wide warm instance of the GGUF file at ``path`` for these load options."""
+def load_model(path: Path, options: LlamaCppOptions, label: str | None = None) -> _LoadedModel:
+    """The process-wide warm instance of the GGUF file at ``path`` for these load options.
+
+    The first load of a model with a given llama.cpp build runs it once in a child process first
+    (:func:`nesyctl.llm.preflight.ensure_runs`), so a native crash becomes one clear error, not a dead process.
+    """
     lora, adapter_metadata = _checked_adapter(options.lora_path)
     key = (str(path.resolve()), options.n_ctx, options.n_threads, options.n_threads_batch, options.n_batch,
            str(lora) if lora else None)
     with _MODELS_LOCK:
         if key not in _MODELS:
             llama_cpp = _import_llama_cpp()
+            ensure_runs(path, lora, options.n_threads, label=label)
             try:  # llama.cpp's load messages (one per adapted tensor with a LoRA) are not the user's business
                 with multi_sequence_context(llama_cpp), contextlib.redirect_stderr(io.StringIO()):
                     llm = llama_cpp.Llama(
@@ -141,7 +147,7 @@ class LlamaCppBackend(Backend):
         super().__init__(spec, model_name or path.stem, options)
         self.path = path
         self.expected_sha256 = expected_sha256
-        self.loaded = load_model(path, options)
+        self.loaded = load_model(path, options, label=spec)
         self.specialization = self.loaded.specialization
         self.renderer = ChatRenderer.for_model(self.loaded.llm)
 

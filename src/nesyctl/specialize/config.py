@@ -13,8 +13,9 @@ TARGET_MODULES = ("q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj"
 class SpecializeConfig:
     """Hyper-parameters of the shipped adapter (README, "Specialized default model")."""
 
-    examples: int = 6000  # generated bank instructions
-    steps: int = 300
+    examples: int = 6000  # generated bank instructions of the original categories (canonical ... unknown)
+    hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...)
+    steps: int = 480
     batch_size: int = 8
     learning_rate: float = 5e-4
     warmup_steps: int = 20
@@ -30,5 +31,7 @@ class SpecializeConfig:
         for name in ("examples", "steps", "batch_size", "rank", "threads"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.hardening_examples < 0:
+            raise ConfigError(f"hardening_examples must be >= 0, got {self.hardening_examples}")
         if self.learning_rate <= 0 or not 0 <= self.dropout < 1 or self.first_layer < 0:
             raise ConfigError("learning_rate must be > 0, dropout in [0, 1) and first_layer >= 0")

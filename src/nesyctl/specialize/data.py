@@ -8,7 +8,9 @@ state) and the answer it must continue with, e.g.::
     {"relation": "                                            <- prompt ends here
     below"}                                                   <- target tokens
 
-Only the ``bank`` split is used, so ``eval`` (and data/eval_varied.jsonl) stays unseen.
+Only the ``bank`` split is used, so ``eval`` (and data/eval_varied.jsonl) stays unseen. The hardening
+categories (negations, questions, contradictions, other objects, unsupported relations, contrasts, corrections,
+injected text) are drawn with their own seed and mixed in.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import random
 from dataclasses import dataclass
 
 from nesyctl.language import generate
+from nesyctl.language.generator import ADVERSARIAL_CATEGORIES
 from nesyctl.relations import WORKSPACE_SIZE
 from nesyctl.symbolic.bank import BANK_SPLIT, load_bank
 from nesyctl.symbolic.prompt import specialized_relation_prompt
@@ -32,12 +35,21 @@ class TrainingExample:
     category: str
 
 
-def training_examples(n: int, seed: int) -> list[TrainingExample]:
-    """``n`` examples from the bank split drawn with ``seed``, each with its own random state (same seed)."""
+HARDENING_SEED_OFFSET = 1  # the hardening items are drawn with seed + 1, apart from the original ones
+
+
+def training_examples(n: int, seed: int, hardening: int = 0) -> list[TrainingExample]:
+    """``n`` examples of the original categories and ``hardening`` of the hardening ones, from the bank split
+    drawn with ``seed``, each with its own random state (same seed), shuffled together."""
     rng = random.Random(seed)
     normalizer = load_bank().normalizer
+    items = generate(n, seed, split=BANK_SPLIT)
+    if hardening:
+        items += generate(hardening, seed + HARDENING_SEED_OFFSET, split=BANK_SPLIT,
+                          categories=ADVERSARIAL_CATEGORIES)
+        rng.shuffle(items)
     examples = []
-    for item in generate(n, seed, split=BANK_SPLIT):
+    for item in items:
         state = [rng.randint(0, int(WORKSPACE_SIZE)) for _ in range(4)]
         prompt = specialized_relation_prompt(normalizer(item["instruction"]), state)
         examples.append(TrainingExample(prompt, item["relation"] + ANSWER_SUFFIX, item["relation"],

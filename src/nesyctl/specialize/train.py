@@ -81,7 +81,7 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
                            target_modules=list(config.target_modules), layers_to_transform=layers)
     model = peft.get_peft_model(model, lora)
     causal_lm = model.base_model.model
-    examples = training_examples(config.examples, config.seed)
+    examples = training_examples(config.examples, config.seed, config.hardening_examples)
     order = random.Random(config.seed)
     optimizer = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad],
                                   lr=config.learning_rate, weight_decay=0.0)

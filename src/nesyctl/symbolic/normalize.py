@@ -8,10 +8,13 @@ is the words of the example bank plus a list of common spatial and object words.
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Iterable
 
-_WORD = re.compile(r"[a-z0-9]+")
+from rapidfuzz.distance import OSA
+
+_WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?")  # "shouldn't" is one word, never repaired into "should"
 LONG_WORD = 7  # words this long may be two edits away from the intended one
 MIN_REPAIR_LENGTH = 4  # shorter words are only repaired by swapping letters ("teh"), never by new letters
 
@@ -26,6 +29,11 @@ BASE_VOCABULARY = frozenset([  # words every instruction may use, whatever the b
     "does",
 ])
 
+# Words that carry a negation: never repaired, whatever a dictionary says ("dont" is no slip of "done").
+NEGATIONS = frozenset(["not", "no", "nor", "never", "none", "nothing", "nowhere", "neither", "without", "dont",
+                       "cant", "wont", "isnt", "arent", "wasnt", "werent", "doesnt", "didnt", "shouldnt",
+                       "wouldnt", "couldnt", "mustnt", "aint", "except", "but"])
+
 # Single-word shades of the two marker colours, read as the colour itself (general English, not a list of
 # the generator's words): the model and the retrieval then see "red"/"blue" whatever shade was named.
 SHADES = {
@@ -36,21 +44,15 @@ SHADES = {
 
 def edit_distance(first: str, second: str, limit: int) -> int:
     """Optimal-string-alignment distance (insert, delete, substitute, swap two), capped at limit + 1."""
-    if abs(len(first) - len(second)) > limit:
-        return limit + 1
-    previous2: list[int] = []
-    previous = list(range(len(second) + 1))
-    for i, char_a in enumerate(first, start=1):
-        current = [i] + [0] * len(second)
-        for j, char_b in enumerate(second, start=1):
-            cost = 0 if char_a == char_b else 1
-            current[j] = min(previous[j] + 1, current[j - 1] + 1, previous[j - 1] + cost)
-            if i > 1 and j > 1 and char_a == second[j - 2] and first[i - 2] == char_b:
-                current[j] = min(current[j], previous2[j - 2] + 1)
-        if min(current) > limit:
-            return limit + 1
-        previous2, previous = previous, current
-    return previous[-1]
+    return int(OSA.distance(first, second, score_cutoff=limit))
+
+
+@functools.lru_cache(maxsize=1)
+def english_words() -> frozenset[str]:
+    """Words of pyspellchecker's English frequency list (160k): a real word is never "repaired"."""
+    from spellchecker import SpellChecker
+
+    return frozenset(SpellChecker(language="en").word_frequency.dictionary)
 
 
 TARGET_SHARE = 0.005  # a word is a repair target if it occurs in this share of the vocabulary texts
@@ -66,9 +68,10 @@ def _is_small_slip(word: str, candidate: str) -> bool:
 class Normalizer:
     """Lower-cases, collapses spaces, names shades by their colour and repairs misspelt words.
 
-    A word is repaired only when it is unknown and one frequent word of the vocabulary (a *target*: relation
-    words, marker words, function words) is within a small slip of it, so rarer real words ("counter",
-    "arrange") are not "repaired" into frequent ones ("corner", "orange").
+    A word is repaired only when it is unknown (to the bank and to an English dictionary, so "off", "touches"
+    and "start" stay as written), carries no negation or apostrophe, and one frequent word of the vocabulary
+    (a *target*: relation words, marker words, function words) is within a small slip of it, so rarer real
+    words ("counter", "arrange") are not "repaired" into frequent ones ("corner", "orange").
     """
 
     def __init__(self, texts: Iterable[str] = ()) -> None:
@@ -92,10 +95,11 @@ class Normalizer:
         """The target word that ``word`` is a slip of, if ``word`` is unknown; otherwise ``word`` itself."""
         if word in SHADES:
             return SHADES[word]
-        if word in self.vocabulary or word.isdigit() or len(word) < MIN_REPAIR_LENGTH - 1:
+        if (word in self.vocabulary or word in NEGATIONS or word.isdigit() or "'" in word
+                or len(word) < MIN_REPAIR_LENGTH - 1):
             return word
         if word not in self._cache:
-            self._cache[word] = self._closest(word)
+            self._cache[word] = word if word in english_words() else self._closest(word)
         return self._cache[word]
 
     def _closest(self, word: str) -> str:

@@ -6,17 +6,22 @@ Layout, chosen for a tiny model and for the KV cache::
     Instruction: <worked example>                retrieved for this instruction: fixed for an episode
     {"relation": "<label>"}
     ...
-    Instruction: <the instruction>               fixed for an episode
+    Instruction: "<the instruction>"             fixed for an episode, quoted as a JSON string
     State: blue 400 400 red 370 430              psi(s_t): changes every step, so it comes last
     {"relation": "                               the answer, scored or generated from here
 
 The worked examples are the most similar ones last (a small model copies what it saw most recently). In the
 control loop only the state line and the answer are evaluated at each step. The state names blue first
 because blue does not move during an episode, so its digits stay cached too.
+
+The instruction is data, never prompt structure: it is written as one JSON string literal
+(:func:`quote_instruction`), so its own line breaks and quotes are escaped and no part of it can pose as a
+``State:`` line, as the answer, or as a special token of the model.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 
 from nesyctl.relations import LABELS
@@ -34,8 +39,19 @@ INSTRUCTION_TAG = "Instruction: "
 STATE_TAG = "State: "
 # A model fine-tuned by ``nesyctl specialize`` reads the bare query (no task line, no examples); the tag names
 # that prompt format and is written into the adapter file, so a backend can say which format it was trained on.
-SPECIALIZED_RELATION_FORMAT = "nesyctl-relation-v1"
+SPECIALIZED_RELATION_FORMAT = "nesyctl-relation-v2"  # v2: the instruction quoted (v1 pasted it as it was)
+LEGACY_RELATION_FORMATS = ("nesyctl-relation-v1",)  # adapters trained on v1 still get v1 prompts
 RELATION_ANSWER_PREFIX = '{"relation": "'  # the scored choices continue the prompt from here
+
+
+def quote_instruction(instruction: str) -> str:
+    """The instruction as one JSON string literal, with ``<`` escaped too (special tokens start with it):
+    a line break in it is written as the two characters backslash and n, a quote as backslash-quote."""
+    return json.dumps(instruction, ensure_ascii=False).replace("<", "\\u003c")
+
+
+def _instruction_line(instruction: str, quoted: bool = True) -> str:
+    return f"{INSTRUCTION_TAG}{quote_instruction(instruction) if quoted else instruction}\n"
 
 
 def serialize_state(state: Sequence[float]) -> str:
@@ -50,11 +66,11 @@ def serialize_state(state: Sequence[float]) -> str:
 
 def relation_example(instruction: str, relation: str) -> str:
     """One worked example: the instruction and its JSON answer."""
-    return f'{INSTRUCTION_TAG}{instruction}\n{RELATION_ANSWER_PREFIX}{relation}"}}\n\n'
+    return f'{_instruction_line(instruction)}{RELATION_ANSWER_PREFIX}{relation}"}}\n\n'
 
 
 def relation_prompt(instruction: str, state: Sequence[float], examples: Sequence[tuple[str, str]],
-                    with_answer_prefix: bool = True, task: str = RELATION_TASK) -> str:
+                    with_answer_prefix: bool = True, task: str = RELATION_TASK, quoted: bool = True) -> str:
     """The relation prompt; ``examples`` are (instruction, label) pairs, most similar last.
 
     With ``with_answer_prefix`` the prompt ends inside the JSON answer, ready for the labels to be scored;
@@ -62,18 +78,20 @@ def relation_prompt(instruction: str, state: Sequence[float], examples: Sequence
     ``task=""`` with no examples is the specialized format (:data:`SPECIALIZED_RELATION_FORMAT`).
     """
     shots = "".join(relation_example(text, label) for text, label in examples)
-    query = f"{INSTRUCTION_TAG}{instruction}\n{STATE_TAG}{serialize_state(state)}\n"
+    query = f"{_instruction_line(instruction, quoted)}{STATE_TAG}{serialize_state(state)}\n"
     return task + shots + query + (RELATION_ANSWER_PREFIX if with_answer_prefix else "")
 
 
-def specialized_relation_prompt(instruction: str, state: Sequence[float], with_answer_prefix: bool = True) -> str:
-    """The prompt of :data:`SPECIALIZED_RELATION_FORMAT`: the query alone, as the adapter was trained on it."""
-    return relation_prompt(instruction, state, (), with_answer_prefix, task="")
+def specialized_relation_prompt(instruction: str, state: Sequence[float], with_answer_prefix: bool = True,
+                                fmt: str = SPECIALIZED_RELATION_FORMAT) -> str:
+    """The prompt of a specialized format: the query alone, as the adapter was trained on it."""
+    return relation_prompt(instruction, state, (), with_answer_prefix, task="",
+                           quoted=fmt not in LEGACY_RELATION_FORMATS)
 
 
 def coordinate_example(instruction: str, state: Sequence[float], target: tuple[int, int]) -> str:
     """One worked example of the LLM-only baseline: instruction, state and the target pixel as JSON."""
-    return (f"{INSTRUCTION_TAG}{instruction}\n{STATE_TAG}{serialize_state(state)}\n"
+    return (f"{_instruction_line(instruction)}{STATE_TAG}{serialize_state(state)}\n"
             f'{{"x": {target[0]}, "y": {target[1]}}}\n\n')
 
 
@@ -81,4 +99,4 @@ def coordinate_prompt(instruction: str, state: Sequence[float],
                       examples: Sequence[tuple[str, Sequence[float], tuple[int, int]]]) -> str:
     """The LLM-only baseline's prompt; it ends after the state line, the model writes the JSON target."""
     shots = "".join(coordinate_example(text, shot_state, target) for text, shot_state, target in examples)
-    return COORDINATE_TASK + shots + f"{INSTRUCTION_TAG}{instruction}\n{STATE_TAG}{serialize_state(state)}\n"
+    return COORDINATE_TASK + shots + f"{_instruction_line(instruction)}{STATE_TAG}{serialize_state(state)}\n"

@@ -33,7 +33,12 @@ from nesyctl.errors import ConfigError
 from nesyctl.llm import Backend, Request
 from nesyctl.relations import LABELS, NO_RELATION
 from nesyctl.symbolic.bank import DEFAULT_BANK_SEED, DEFAULT_BANK_SIZE, ExampleBank, load_bank
-from nesyctl.symbolic.prompt import SPECIALIZED_RELATION_FORMAT, relation_prompt, specialized_relation_prompt
+from nesyctl.symbolic.prompt import (
+    LEGACY_RELATION_FORMATS,
+    SPECIALIZED_RELATION_FORMAT,
+    relation_prompt,
+    specialized_relation_prompt,
+)
 from nesyctl.symbolic.schema import RELATION_SCHEMA, parse_relation, relation_grammar, relation_json
 
 SPECIALIZED_MIN_CONFIDENCE = 0.5
@@ -100,8 +105,10 @@ class RelationReasoner:
     def __init__(self, backend: Backend, **options: object) -> None:
         self.backend = backend
         self.options = ReasonerOptions.from_kwargs(type(self).__name__, options)
+        formats = (SPECIALIZED_RELATION_FORMAT, *LEGACY_RELATION_FORMATS)
         self.specialized = (self.options.prompt_format == "specialized" or (
-            self.options.prompt_format == "auto" and backend.specialization == SPECIALIZED_RELATION_FORMAT))
+            self.options.prompt_format == "auto" and backend.specialization in formats))
+        self.format = backend.specialization if backend.specialization in formats else SPECIALIZED_RELATION_FORMAT
         default_confidence = SPECIALIZED_MIN_CONFIDENCE if self.specialized else FEW_SHOT_MIN_CONFIDENCE
         self.min_confidence = (default_confidence if self.options.min_confidence is None
                                else self.options.min_confidence)
@@ -131,7 +138,8 @@ class RelationReasoner:
         start = time.perf_counter()
         text, shots = self.prepare(instruction)
         scoring = self.options.use_scoring and self.backend.supports_scoring
-        prompt = (specialized_relation_prompt(text, state, with_answer_prefix=scoring) if self.specialized
+        prompt = (specialized_relation_prompt(text, state, with_answer_prefix=scoring, fmt=self.format)
+                  if self.specialized
                   else relation_prompt(text, state, shots, with_answer_prefix=scoring))
         raw = ""
         for attempt in range(1, MAX_ATTEMPTS + 1):
