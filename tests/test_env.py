@@ -121,3 +121,48 @@ def test_bad_start_state_and_relation_are_clear_errors():
         env.reset(seed=0, options={"state": [1.0, 2.0]})
     with pytest.raises(rel.UnknownRelationError):
         env.reset(seed=0, options={"relation": "diagonal"})
+
+
+@pytest.mark.parametrize("action", [[np.nan, 0.0], [0.0, np.inf], [0.1, 0.2, 0.3], [], "left", None])
+def test_non_finite_or_misshaped_actions_are_refused_and_change_nothing(action):
+    env = make_env()
+    observation, _ = env.reset(seed=3)
+    with pytest.raises(ConfigError, match="action must be"):
+        env.step(action)
+    _, _, _, _, info = env.step([0.0, 0.0])
+    assert np.isfinite(info["distance"]) and info["distance"] > 0
+    assert np.array_equal(env.unwrapped._state, observation)
+
+
+def test_step_before_reset_is_a_clear_error():
+    with pytest.raises(ConfigError, match="reset"):
+        PlanarRelationEnv().step([0.0, 0.0])
+
+
+@pytest.mark.parametrize("seed, options, message", [
+    (0, {"relation": "behind"}, "unknown relation"),
+    (0, {"state": [1, 2, 3]}, "options\\['state'\\]"),
+    (-1, None, "seed must be"),
+    (0, {"relaton": "above"}, "unknown reset option"),
+    (0, {"instruction": 5}, "must be a string"),
+])
+def test_a_failed_reset_leaves_the_env_usable_through_gym_make(seed, options, message):
+    env = make_env()
+    with pytest.raises(ConfigError, match=message):
+        env.reset(seed=seed, options=options)
+    observation, info = env.reset(seed=4, options={"relation": "above"})
+    observation, _, _, _, info = env.step([0.0, -1.0])
+    assert info["relation"] == "above" and info["step"] == 1
+
+
+def test_policies_refuse_to_act_before_reset_and_llm_only_refuses_a_bounded_env():
+    from nesyctl.policies import make_policy
+    from nesyctl.policies.llm_only import LLMOnlyPolicy
+
+    env = make_env()
+    observation, info = env.reset(seed=0)
+    policy = make_policy("dl")
+    with pytest.raises(ConfigError, match="reset"):
+        policy.act(observation)
+    with pytest.raises(ConfigError, match="bounded=False"):
+        LLMOnlyPolicy(reasoner=None, model_spec="-").reset(info)  # refused before any model is asked

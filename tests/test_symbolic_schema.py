@@ -122,3 +122,17 @@ def test_cli_parse_rejects_bad_input_in_one_line(tmp_path, capsys):
     assert main(["parse", "--input", str(bad)]) == 2
     errors = capsys.readouterr().err.strip().splitlines()
     assert len(errors) == 2 and "instruction" in errors[1]
+
+
+def test_the_shipped_normalizer_equals_a_fresh_fit_of_the_default_bank():
+    from nesyctl.language import generate
+    from nesyctl.symbolic.bank import (
+        BANK_SPLIT,
+        DEFAULT_BANK_SEED,
+        DEFAULT_BANK_SIZE,
+        fit_normalizer,
+        load_normalizer,
+    )
+
+    fresh = fit_normalizer(generate(DEFAULT_BANK_SIZE, DEFAULT_BANK_SEED, split=BANK_SPLIT))
+    assert load_normalizer().to_dict() == fresh.to_dict()  # else: write_default_normalizer()

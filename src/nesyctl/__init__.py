@@ -8,6 +8,9 @@ __version__ = "0.1.0"
 ENV_ID = "nesyctl/PlanarRelation-v0"
 
 if ENV_ID not in registry:
-    register(id=ENV_ID, entry_point="nesyctl.env:PlanarRelationEnv", max_episode_steps=DEFAULT_HORIZON)
+    # No PassiveEnvChecker: after a reset that raised, Gymnasium 1.x's checker fails the next step with a
+    # TypeError of its own. The env is checked by `check_env` in the tests instead.
+    register(id=ENV_ID, entry_point="nesyctl.env:PlanarRelationEnv", max_episode_steps=DEFAULT_HORIZON,
+             disable_env_checker=True)
 
 __all__ = ["DEFAULT_DELTA_MAX", "DEFAULT_HORIZON", "ENV_ID", "__version__"]

@@ -15,6 +15,7 @@ from nesyctl.rendering import draw_workspace
 DEFAULT_DELTA_MAX = 100.0  # delta_max in px: 1/8 of the workspace; see README "Choice of delta_max and T"
 DEFAULT_HORIZON = 20  # T: 2.5x the worst feasible optimal bound (ceil(800 / 100) = 8 steps)
 PRESETS = ("benchmark", "paper")
+RESET_OPTIONS = ("relation", "instruction", "state")
 _MAX_REJECTIONS = 10_000
 
 
@@ -93,12 +94,12 @@ class PlanarRelationEnv(gym.Env):
         self._start_info: dict[str, Any] = {}
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        options, given_state = self._checked_options(seed, options)  # before anything changes
         super().reset(seed=seed)
-        options = dict(options or {})
         drawn = rel.RELATIONS[int(self.np_random.integers(len(rel.RELATIONS)))]
-        self._relation = rel.check_relation(options.get("relation") or drawn)
+        self._relation = options.get("relation") or drawn
         self._instruction = str(options.get("instruction") or rel.CANONICAL_INSTRUCTIONS[self._relation])
-        self._state = self._start_state(options.get("state"))
+        self._state = given_state if given_state is not None else self._start_state()
         self._path = [self._state[:2].copy()]
         self._initial_distance = rel.distance_to_goal(self._state, self._relation, self.margin)
         self._start_info = {
@@ -109,7 +110,15 @@ class PlanarRelationEnv(gym.Env):
         return self._state.copy(), self._info(step=0)
 
     def step(self, action):
-        delta = self.action_scale * np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+        try:
+            action = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ConfigError(f"action must be two numbers (dx, dy) in [-1, 1], got {action!r}") from None
+        if action.size != 2 or not np.all(np.isfinite(action)):
+            raise ConfigError(f"action must be two finite numbers (dx, dy) in [-1, 1], got {action.tolist()}")
+        if not self._path:
+            raise ConfigError("call reset() before step()")
+        delta = self.action_scale * np.clip(action.reshape(2), -1.0, 1.0)
         self._state[:2] = np.clip(self._state[:2] + delta, 0.0, self.size)  # paper Eq. 17-19
         self._path.append(self._state[:2].copy())
         terminated = rel.goal_satisfied(self._state, self._relation, self.margin)
@@ -121,12 +130,34 @@ class PlanarRelationEnv(gym.Env):
             return None
         return draw_workspace(self._state, self._relation, np.array(self._path), self.margin, self.size)
 
-    def _start_state(self, given: Any) -> np.ndarray:
-        if given is not None:
-            state = np.asarray(given, dtype=np.float64).reshape(-1)
+    def _checked_options(self, seed: Any, options: dict[str, Any] | None) -> tuple[dict[str, Any], Any]:
+        """Validated reset options and the given start state (or None); raises before any state changes."""
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise ConfigError(f"seed must be a non-negative integer or None, got {seed!r}")
+        if options is not None and not isinstance(options, dict):
+            raise ConfigError(f"options must be a dict with keys {', '.join(RESET_OPTIONS)}, got {options!r}")
+        options = dict(options or {})
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ConfigError(f"unknown reset option(s) {', '.join(map(repr, unknown))}; "
+                              f"known: {', '.join(RESET_OPTIONS)}")
+        if options.get("relation"):
+            rel.check_relation(options["relation"])
+        if options.get("instruction") is not None and not isinstance(options["instruction"], str):
+            raise ConfigError(f"options['instruction'] must be a string, got {options['instruction']!r}")
+        state = None
+        if options.get("state") is not None:
+            try:
+                state = np.asarray(options["state"], dtype=np.float64).reshape(-1)
+            except (TypeError, ValueError):
+                state = np.zeros(0)
             if state.shape != (4,) or not np.all((state >= 0) & (state <= self.size)):
-                raise ConfigError(f"options['state'] must be [x_r, y_r, x_b, y_b] within [0, {self.size:g}]")
-            return state.copy()
+                raise ConfigError(f"options['state'] must be [x_r, y_r, x_b, y_b] within [0, {self.size:g}], "
+                                  f"got {options['state']!r}")
+            state = state.copy()
+        return options, state
+
+    def _start_state(self) -> np.ndarray:
         for _ in range(_MAX_REJECTIONS):
             state = self.np_random.uniform(0.0, self.size, size=4)
             if self.preset == "paper" or (

@@ -12,6 +12,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from nesyctl.errors import ConfigError
+
 WORKSPACE_SIZE = 800.0  # C, paper Sec. 4.1
 MARGIN_PX = 50.0  # m, paper Sec. 4.1.1
 EPSILON = 1e-6  # epsilon of the normalized distance, paper Eq. 30
@@ -32,8 +34,8 @@ _AXIS = {"right_of": 0, "left_of": 0, "above": 1, "below": 1}
 _SIGN = {"right_of": 1.0, "left_of": -1.0, "above": -1.0, "below": 1.0}
 
 
-class UnknownRelationError(ValueError):
-    """A relation name outside Omega."""
+class UnknownRelationError(ConfigError):
+    """A relation name outside Omega (a ValueError, and a user's mistake the CLI prints as one line)."""
 
 
 def check_relation(relation: str) -> str:

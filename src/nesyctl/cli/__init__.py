@@ -21,7 +21,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from nesyctl import __version__
+
     parser = _Parser(prog="nesyctl", description="Neuro-symbolic control with local LLMs.")
+    parser.add_argument("--version", action="version", version=f"nesyctl {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMANDS:
         importlib.import_module(f"nesyctl.cli.{name}").add_parser(subparsers)

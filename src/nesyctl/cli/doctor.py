@@ -7,8 +7,9 @@ Paste its output into a bug report. It exits 1 when it finds a problem, with one
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+
+from nesyctl.cli import output
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -24,7 +25,7 @@ def handler(args: argparse.Namespace) -> int:
 
     report = diagnose(probe=not args.no_probe)
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(output.dumps(report, indent=2))
     else:
         _print(report)
     for problem in report["problems"]:

@@ -10,9 +10,10 @@ and per category, the confusion matrix, none recall, invalid outputs and latency
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+from pathlib import Path
 
+from nesyctl.cli import checks, output
 from nesyctl.language.evaluation import PARSE_STATE, Decide, evaluate_parser, load_instructions, timed
 from nesyctl.language.keyword_baseline import KeywordRelationParser
 
@@ -31,28 +32,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                              f"or {KEYWORD_MODEL!r} for the keyword baseline")
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object instead of the text report")
-    parser.add_argument("--limit", type=_positive, default=None, metavar="N",
+    parser.add_argument("--limit", type=checks.positive_int, default=None, metavar="N",
                         help="evaluate only the first N instructions")
+    parser.add_argument("--model-option", type=checks.model_option, action="append", metavar="KEY=VALUE",
+                        help="a model option, e.g. n_ctx=8192 or timeout_s=120 (repeatable; see `nesyctl models`)")
     parser.set_defaults(func=handler)
 
 
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
-
-
-def llm_decider(spec: str | None) -> tuple[str, Decide]:
+def llm_decider(spec: str | None, options: dict | None = None) -> tuple[str, Decide]:
     """The model's spec and a ``decide`` that asks the symbolic layer (``RelationReasoner``) for a label."""
     from nesyctl.llm import DEFAULT_MODEL, get_backend  # loading a model is slow: only when asked
     from nesyctl.symbolic import RelationReasoner
 
     spec = spec or DEFAULT_MODEL
-    reasoner = RelationReasoner(get_backend(spec))
+    reasoner = RelationReasoner(get_backend(spec, **(options or {})))
 
     def decide(instruction: str) -> tuple[str | None, bool, float]:
         decision = reasoner.decide(instruction, PARSE_STATE)
@@ -62,11 +55,15 @@ def llm_decider(spec: str | None) -> tuple[str, Decide]:
 
 
 def handler(args: argparse.Namespace) -> int:
+    from nesyctl.cli.parse import read_lines
+
+    if read_lines(Path(args.input))[0]["scene"] is not None:
+        return _evaluate_scenes(args)
     items = load_instructions(args.input)[: args.limit]
     if args.model == KEYWORD_MODEL:
         model, decide = KEYWORD_MODEL, timed(KeywordRelationParser().parse)
     else:
-        model, decide = llm_decider(args.model)
+        model, decide = llm_decider(args.model, checks.model_options(args.model_option))
 
     def progress(done: int) -> None:
         if done % PROGRESS_EVERY == 0 or done == len(items):
@@ -74,7 +71,37 @@ def handler(args: argparse.Namespace) -> int:
 
     evaluation = evaluate_parser(items, decide, progress=progress)
     if args.json:
-        print(json.dumps({"input": str(args.input), "model": model, **evaluation.as_dict()}))
+        print(output.dumps({"input": str(args.input), "model": model, **evaluation.as_dict()}))
+    else:
+        print(f"model {model}, input {args.input}")
+        print(evaluation.to_text(max_mistakes=MISTAKES_SHOWN))
+    return 0
+
+
+def _evaluate_scenes(args: argparse.Namespace) -> int:
+    """Scene lines: exact match of whole programs, per-field accuracy, none recall and reasons, latency."""
+    from nesyctl.errors import ConfigError
+    from nesyctl.llm import DEFAULT_MODEL, get_task_backend
+    from nesyctl.scenes.evaluation import evaluate_programs, load_scene_items
+    from nesyctl.scenes.reasoner import ProgramReasoner
+
+    if args.model == KEYWORD_MODEL:
+        raise ConfigError("the keyword baseline reads the paper's four relations only; pass --model for scenes")
+    items = load_scene_items(args.input)[: args.limit]
+    model = args.model or DEFAULT_MODEL
+    reasoner = ProgramReasoner(get_task_backend(model, "program", **checks.model_options(args.model_option)))
+
+    def decide(instruction, scene):
+        decision = reasoner.decide(instruction, scene)
+        return decision.program, decision.reason, decision.valid, decision.latency_ms
+
+    def progress(done: int) -> None:
+        if done % PROGRESS_EVERY == 0 or done == len(items):
+            print(f"eval-parse: {done}/{len(items)}", file=sys.stderr, flush=True)
+
+    evaluation = evaluate_programs(items, decide, progress=progress)
+    if args.json:
+        print(output.dumps({"input": str(args.input), "model": model, **evaluation.as_dict()}))
     else:
         print(f"model {model}, input {args.input}")
         print(evaluation.to_text(max_mistakes=MISTAKES_SHOWN))

@@ -4,8 +4,8 @@ the servers (presets, addresses, options)."""
 from __future__ import annotations
 
 import argparse
-import json
 
+from nesyctl.cli import output
 from nesyctl.llm.registry import list_models
 
 AVAILABILITY = {True: "yes", False: "no", None: "?"}
@@ -23,7 +23,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def handler(args: argparse.Namespace) -> int:
     infos = list_models(probe=args.probe)
     if args.json:
-        print(json.dumps([info.as_dict() for info in infos], indent=2))
+        print(output.dumps([info.as_dict() for info in infos], indent=2))
         return 0
     width = max(len(info.spec) for info in infos) + 2
     print(f"{'spec':<{width}}{'kind':<10}{'available':<11}address / description")

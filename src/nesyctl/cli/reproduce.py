@@ -9,6 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from nesyctl.cli import checks
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON, PRESETS
 from nesyctl.errors import ConfigError
 from nesyctl.experiments.grid import (
@@ -48,17 +49,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help=f"comma-separated, from {','.join(METHODS)} (default {','.join(PAPER_METHODS)})")
     parser.add_argument("--tasks", type=_tasks, default=RELATIONS,
                         help=f"comma-separated relations or '{ALL}' (default {ALL})")
-    parser.add_argument("--episodes", type=int, default=None,
+    parser.add_argument("--episodes", type=checks.positive_int, default=None,
                         help=f"episodes per cell (default {PAPER_EPISODES}, the paper's N; "
                              f"{QUICK_EPISODES} with --quick)")
     parser.add_argument("--preset", choices=PRESETS, default="benchmark",
                         help="start states: 'benchmark' (feasible, unsolved) or 'paper' (uniform)")
     parser.add_argument("--phrasing", choices=PHRASINGS, default="canonical",
                         help="'canonical' (the paper's sentences) or 'varied' (held-out paraphrases)")
-    parser.add_argument("--seed", type=int, default=0, help="base seed; episode i uses seed + i (default 0)")
-    parser.add_argument("--delta-max", type=float, default=DEFAULT_DELTA_MAX,
+    parser.add_argument("--seed", type=checks.seed, default=0,
+                        help="base seed; episode i uses seed + i (default 0)")
+    parser.add_argument("--delta-max", type=checks.finite_float, default=DEFAULT_DELTA_MAX,
                         help=f"action bound in px (default {DEFAULT_DELTA_MAX:g})")
-    parser.add_argument("--horizon", type=int, default=DEFAULT_HORIZON,
+    parser.add_argument("--horizon", type=checks.positive_int, default=DEFAULT_HORIZON,
                         help=f"steps per episode before truncation (default {DEFAULT_HORIZON})")
     parser.add_argument("--replan", choices=REPLANS, default="every_step",
                         help="when the LLM methods query the model (default every_step, as the paper)")
@@ -86,11 +88,14 @@ def default_out(args: argparse.Namespace) -> Path:
 def handler(args: argparse.Namespace) -> int:
     from nesyctl.experiments.report import write_report
     from nesyctl.experiments.runner import run_sweep
+    from nesyctl.llm import check_spec
 
+    if args.models == ():
+        raise ConfigError("--models names no model; pass comma-separated specs, e.g. --models smollm2")
     config = config_from_args(args)
-    out = args.out or default_out(args)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out} is a file; pass a folder")
+    for spec in config.models:  # an unknown or missing model fails now, not after the rest of the grid
+        check_spec(spec)
+    out = checks.writable_folder(args.out or default_out(args))
     outcome = run_sweep(config, out, command_line=["nesyctl", *sys.argv[1:]], progress_stream=sys.stderr)
     print(f"{outcome.ran} episodes run, {outcome.skipped} already saved, {len(outcome.failed_cells)} cells "
           f"failed, {outcome.elapsed_s:.1f} s; results in {out}")

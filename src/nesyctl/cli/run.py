@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
+from nesyctl.cli import checks, output
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON, PRESETS
-from nesyctl.relations import RELATIONS
+from nesyctl.relations import RELATIONS, WORKSPACE_SIZE
 
 TASKS = (*RELATIONS, "all")
 
@@ -15,18 +15,28 @@ TASKS = (*RELATIONS, "all")
 def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("run", help="evaluate one method (dl, llm, llm+dl, rule+dl) in the workspace",
                                    description="Run N episodes per relation and print success rate and steps.")
+    parser.add_argument("--env", choices=("relation", "scene"), default="relation",
+                        help="the paper's two-marker task (default) or the scene world (many objects, programs)")
     parser.add_argument("--method", choices=("dl", "llm", "llm+dl", "rule+dl"), default="llm+dl")
     parser.add_argument("--model", default=None, help="language model spec (see `nesyctl models`)")
-    parser.add_argument("--task", choices=TASKS, default="all", help="relation to evaluate, or all four")
-    parser.add_argument("--episodes", type=int, default=20, help="episodes per relation")
-    parser.add_argument("--seed", type=int, default=0, help="episode i uses seed + i (same starts for every method)")
+    parser.add_argument("--task", default="all",
+                        help=f"relation ({', '.join(RELATIONS)}) or, with --env scene, task family "
+                             "(pair, next_to, away_from, region, shift, sequence); or all")
+    parser.add_argument("--phrasing", choices=("canonical", "varied"), default="canonical",
+                        help="scene instructions: the program in plain words, or varied held-out phrasing")
+    parser.add_argument("--episodes", type=checks.positive_int, default=20, help="episodes per relation")
+    parser.add_argument("--seed", type=checks.seed, default=0,
+                        help="episode i uses seed + i (same starts for every method)")
     parser.add_argument("--preset", choices=PRESETS, default="benchmark", help="start-state sampler")
     parser.add_argument("--instruction", default=None,
                         help="instruction text for every episode (default: the paper's phrasing of each relation)")
     parser.add_argument("--replan", choices=("every_step", "once", "on_stall"), default="every_step")
-    parser.add_argument("--delta-max", type=float, default=DEFAULT_DELTA_MAX, help="step bound in px")
-    parser.add_argument("--horizon", type=int, default=DEFAULT_HORIZON, help="horizon T in steps")
+    parser.add_argument("--delta-max", type=checks.finite_float, default=DEFAULT_DELTA_MAX,
+                        help=f"step bound in px, in (0, {WORKSPACE_SIZE:g}]")
+    parser.add_argument("--horizon", type=checks.positive_int, default=DEFAULT_HORIZON, help="horizon T in steps")
     parser.add_argument("--checkpoint", default=None, help="controller checkpoint (default: the shipped one)")
+    parser.add_argument("--model-option", type=checks.model_option, action="append", metavar="KEY=VALUE",
+                        help="a model option, e.g. n_ctx=8192 or timeout_s=120 (repeatable; see `nesyctl models`)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
 
@@ -38,12 +48,18 @@ def run(args: argparse.Namespace) -> int:
     from nesyctl.policies import make_policy
     from nesyctl.rollout import run_episode
 
-    if args.episodes < 1:
-        raise ConfigError(f"--episodes must be at least 1, got {args.episodes}")
-    if args.instruction is not None and not args.instruction.strip():
-        raise ConfigError("--instruction is empty; give the instruction text, e.g. \"Move red above blue\"")
+    if args.instruction is not None:
+        checks.instruction_text(args.instruction, "--instruction")
+    if not 0 < args.delta_max <= WORKSPACE_SIZE:
+        raise ConfigError(f"--delta-max must be in (0, {WORKSPACE_SIZE:g}] px, got {args.delta_max:g}")
+    if args.env == "scene":
+        from nesyctl.cli import run_scenes
+
+        return run_scenes.run(args)
+    if args.task not in TASKS:
+        raise ConfigError(f"--task {args.task!r} is not a relation; choose one of {', '.join(TASKS)}")
     policy = make_policy(args.method, model=args.model, replan=args.replan, checkpoint=args.checkpoint,
-                         delta_max=args.delta_max)
+                         delta_max=args.delta_max, model_options=checks.model_options(args.model_option))
     env = make_env(args.preset, args.delta_max, args.horizon, bounded=policy.bounded)
     tasks = RELATIONS if args.task == "all" else (args.task,)
     records = []
@@ -62,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
                "replan": args.replan, "seed": args.seed, **summarize(records)}
     summary.setdefault("llm_calls", sum(r["llm_calls"] for r in records))
     if args.json:
-        print(json.dumps(summary))
+        print(output.dumps(summary))
     else:
         for key, value in summary.items():
             print(f"{key:24s} {value}")

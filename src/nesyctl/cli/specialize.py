@@ -3,30 +3,39 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
-DEFAULT_OUT = "runs/specialize/gemma3-270m-nesy.gguf"
+from nesyctl.cli import checks, output
+from nesyctl.errors import ConfigError
+
+DEFAULT_OUT = {"relation": "runs/specialize/gemma3-270m-nesy.gguf",
+               "program": "runs/specialize/gemma3-270m-nesy-program.gguf"}
 INT_OPTIONS = ("examples", "hardening_examples", "steps", "batch_size", "rank", "first_layer", "seed", "threads")
 FLOAT_OPTIONS = ("learning_rate", "alpha", "dropout")
 
 
 def add_parser(subparsers) -> None:
-    from nesyctl.specialize.config import SpecializeConfig
+    from nesyctl.specialize.config import TASKS, SpecializeConfig
 
     defaults = SpecializeConfig()
     parser = subparsers.add_parser(
         "specialize", help="fine-tune a small model's LoRA adapter on generated instructions",
         description="Fine-tune LoRA adapters of a GGUF base model on the generator's bank split, in the prompt "
         "the symbolic layer sends, and write them as a llama.cpp adapter. With the defaults this rebuilds the "
-        "adapter of gemma3-270m-nesy (about 25 min on 2 cores). Needs: pip install 'nesyctl[specialize]'.")
+        "adapter of gemma3-270m-nesy (about 25 min on 2 cores), with --task program its scene-program adapter. "
+        "Needs: pip install 'nesyctl[specialize]'.")
+    parser.add_argument("--task", choices=TASKS, default="relation",
+                        help="the relation prompt (the paper's task, default) or the scene program prompt")
     parser.add_argument("--base", default=None, metavar="FILE.gguf",
                         help="base model file (default: the embedded gemma3-270m)")
-    parser.add_argument("--out", default=DEFAULT_OUT, help="adapter file to write")
-    for names, kind in ((INT_OPTIONS, int), (FLOAT_OPTIONS, float)):
+    parser.add_argument("--out", default=None, help=f"adapter file to write (default {DEFAULT_OUT['relation']}, "
+                                                     f"or {DEFAULT_OUT['program']} with --task program)")
+    for names, kind in ((INT_OPTIONS, int), (FLOAT_OPTIONS, checks.finite_float)):
         for name in names:
-            parser.add_argument(f"--{name.replace('_', '-')}", type=kind, default=getattr(defaults, name))
+            parser.add_argument(f"--{name.replace('_', '-')}", type=kind, default=None,
+                                help=f"default {getattr(defaults, name)} (relation task)")
     parser.set_defaults(func=run)
 
 
@@ -34,12 +43,30 @@ def run(args: argparse.Namespace) -> int:
     from nesyctl.specialize.config import SpecializeConfig
     from nesyctl.specialize.train import train_adapter
 
-    config = SpecializeConfig(**{name: getattr(args, name) for name in (*INT_OPTIONS, *FLOAT_OPTIONS)})
-    base = Path(args.base) if args.base else _embedded_base()
-    summary = train_adapter(base, args.out, config, log=lambda line: print(line, file=sys.stderr, flush=True))
-    print(json.dumps({"adapter": args.out, **summary}, sort_keys=True))
-    print(f"use it: --model 'gguf:{base}?lora={args.out}'", file=sys.stderr)
+    given = {name: getattr(args, name) for name in (*INT_OPTIONS, *FLOAT_OPTIONS) if getattr(args, name) is not None}
+    config = replace(SpecializeConfig.for_task(args.task), **given)
+    out = args.out or DEFAULT_OUT[args.task]
+    base = Path(args.base).expanduser() if args.base else _embedded_base()
+    _check_gguf(base)
+    checks.writable_file(Path(out))  # before 25 minutes of training, not after
+    summary = train_adapter(base, out, config, log=lambda line: print(line, file=sys.stderr, flush=True))
+    print(output.dumps({"adapter": out, **summary}, sort_keys=True))
+    print(f"use it: --model 'gguf:{base}?lora={out}'", file=sys.stderr)
     return 0
+
+
+def _check_gguf(path: Path) -> None:
+    if path.is_dir():
+        raise ConfigError(f"--base {path} is a folder; pass a .gguf model file")
+    try:
+        with path.open("rb") as handle:
+            magic = handle.read(4)
+    except OSError as error:
+        raise ConfigError(f"--base {path}: cannot read it ({error.strerror or error}); pass a .gguf model "
+                          "file") from None
+    if magic != b"GGUF":
+        raise ConfigError(f"--base {path} is not a GGUF model file; pass a .gguf file (e.g. the embedded "
+                          "gemma3-270m, the default)")
 
 
 def _embedded_base() -> Path:

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import asdict
+from pathlib import Path
 
+from nesyctl.cli import checks, output
 from nesyctl.env import DEFAULT_DELTA_MAX
 
 
@@ -14,37 +15,54 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("train", help="train the neural delta controller on synthetic data",
                                    description="Train the delta controller (paper Sec. 3.5). With the defaults "
                                    "the result is byte-identical to the shipped checkpoint.")
-    parser.add_argument("--out", default="runs/train/controller.npz", help="checkpoint path to write")
-    parser.add_argument("--samples", type=int, default=200_000, help="synthetic samples N")
-    parser.add_argument("--epochs", type=int, default=40)
-    parser.add_argument("--batch-size", type=int, default=1024)
-    parser.add_argument("--learning-rate", type=float, default=3e-3)
-    parser.add_argument("--regularization", type=float, default=0.0, help="lambda of Eq. 25")
-    parser.add_argument("--alpha", type=float, default=1.0, help="step-size factor of Eq. 21-23")
-    parser.add_argument("--near-goal-fraction", type=float, default=0.5,
-                        help="share of samples drawn near the goal line (0 = the paper's uniform data)")
-    parser.add_argument("--delta-max", type=float, default=DEFAULT_DELTA_MAX, help="output bound in px")
+    parser.add_argument("--env", choices=("relation", "scene"), default="relation",
+                        help="the paper task's controller (default) or the scene world's (any program step)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="checkpoint path to write (default runs/train/controller.npz, "
+                             "runs/train/scene-controller.npz with --env scene)")
+    parser.add_argument("--samples", type=checks.positive_int, default=None,
+                        help="synthetic samples N (default 200000; 400000 with --env scene)")
+    parser.add_argument("--epochs", type=checks.positive_int, default=40)
+    parser.add_argument("--batch-size", type=checks.positive_int, default=1024)
+    parser.add_argument("--learning-rate", type=checks.finite_float, default=3e-3)
+    parser.add_argument("--regularization", type=checks.finite_float, default=0.0, help="lambda of Eq. 25")
+    parser.add_argument("--alpha", type=checks.finite_float, default=1.0, help="step-size factor of Eq. 21-23")
+    parser.add_argument("--near-goal-fraction", type=checks.finite_float, default=0.5,
+                        help="share of samples drawn near the goal line, in [0, 1] (0 = the paper's uniform data)")
+    parser.add_argument("--delta-max", type=checks.finite_float, default=DEFAULT_DELTA_MAX,
+                        help="output bound in px, in (0, 800]")
     parser.add_argument("--encoding", choices=("onehot", "scalar"), default="onehot")
-    parser.add_argument("--hidden", default="128,128", help="hidden layer widths, comma-separated")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--hidden", default=None,
+                        help="hidden layer widths, comma-separated (default 128,128; 256,256 with --env scene)")
+    parser.add_argument("--seed", type=checks.seed, default=0)
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from nesyctl.determinism import pin_cpu_kernels
+
+    pinned = pin_cpu_kernels()  # before torch is imported: the same bytes on any x86-64 CPU
     from nesyctl.controller import checkpoint
     from nesyctl.controller.model import ControllerConfig
     from nesyctl.controller.train import TrainConfig, train_controller
     from nesyctl.errors import ConfigError
 
+    scene = args.env == "scene"
+    text = args.hidden or ("256,256" if scene else "128,128")
     try:
-        hidden = tuple(int(width) for width in args.hidden.split(","))
+        hidden = tuple(int(width) for width in text.split(","))
     except ValueError:
-        raise ConfigError(f"--hidden takes comma-separated integers like 128,128, got {args.hidden!r}") from None
-    config = ControllerConfig(hidden_sizes=hidden, encoding=args.encoding, delta_max=args.delta_max)
-    train_config = TrainConfig(samples=args.samples, epochs=args.epochs, batch_size=args.batch_size,
+        raise ConfigError(f"--hidden takes comma-separated integers like 128,128, got {text!r}") from None
+    args.out = args.out or Path("runs/train/scene-controller.npz" if scene else "runs/train/controller.npz")
+    samples = args.samples or (400_000 if scene else 200_000)
+    train_config = TrainConfig(samples=samples, epochs=args.epochs, batch_size=args.batch_size,
                                learning_rate=args.learning_rate, regularization=args.regularization,
                                alpha=args.alpha, near_goal_fraction=args.near_goal_fraction, seed=args.seed)
+    checks.writable_file(args.out)  # before training, not after
+    if scene:
+        return _train_scene(args, hidden, train_config, pinned)
+    config = ControllerConfig(hidden_sizes=hidden, encoding=args.encoding, delta_max=args.delta_max)
 
     def progress(epoch: int, loss: float) -> None:
         if not args.json:
@@ -54,10 +72,40 @@ def run(args: argparse.Namespace) -> int:
     path = checkpoint.save_controller(result.model, args.out, metadata={"train_config": asdict(train_config)})
     digest = checkpoint.sha256(path)
     shipped = checkpoint.DEFAULT_CHECKPOINT.is_file() and checkpoint.sha256() == digest
-    summary = {"checkpoint": str(path), "sha256": digest, "identical_to_shipped": shipped,
+    summary = {"checkpoint": str(path), "sha256": digest, "identical_to_shipped": shipped, "kernels_pinned": pinned,
                **result.summary(), "controller_config": config.as_dict()}
     if args.json:
-        print(json.dumps(summary))
+        print(output.dumps(summary))
+    else:
+        print(f"wrote {path} in {result.seconds:.1f} s: validation error {result.validation_mae_px:.3f} px, "
+              f"sha256 {digest[:16]}, identical to the shipped checkpoint: {'yes' if shipped else 'no'}")
+    return 0
+
+
+def _train_scene(args: argparse.Namespace, hidden: tuple[int, ...], train_config, pinned: bool) -> int:
+    from nesyctl.controller import checkpoint
+    from nesyctl.scenes.controller import (
+        DEFAULT_SCENE_CHECKPOINT,
+        SceneControllerConfig,
+        save_scene_controller,
+        train_scene_controller,
+    )
+
+    def progress(epoch: int, loss: float) -> None:
+        if not args.json:
+            print(f"epoch {epoch + 1:3d}/{train_config.epochs}  loss {loss:.3e}", file=sys.stderr, flush=True)
+
+    result = train_scene_controller(SceneControllerConfig(hidden_sizes=hidden, delta_max=args.delta_max),
+                                    train_config, on_epoch=progress)
+    path = save_scene_controller(result.controller, args.out, metadata={"train_config": asdict(train_config)})
+    digest = checkpoint.sha256(path)
+    shipped = DEFAULT_SCENE_CHECKPOINT.is_file() and checkpoint.sha256(DEFAULT_SCENE_CHECKPOINT) == digest
+    summary = {"checkpoint": str(path), "sha256": digest, "identical_to_shipped": shipped, "kernels_pinned": pinned,
+               "final_loss": result.final_loss, "validation_mae_px": result.validation_mae_px,
+               "seconds": round(result.seconds, 2), "train_config": asdict(train_config),
+               "controller_config": result.controller.config.as_dict()}
+    if args.json:
+        print(output.dumps(summary))
     else:
         print(f"wrote {path} in {result.seconds:.1f} s: validation error {result.validation_mae_px:.3f} px, "
               f"sha256 {digest[:16]}, identical to the shipped checkpoint: {'yes' if shipped else 'no'}")

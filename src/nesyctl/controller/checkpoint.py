@@ -39,6 +39,11 @@ def read_header(path: str | Path) -> dict:
     return _read(Path(path))[0]
 
 
+def read_checkpoint(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
+    """Header and weight arrays of a checkpoint, checked (CheckpointError for a missing or corrupt file)."""
+    return _read(Path(path))
+
+
 def load_controller(path: str | Path | None = None, expect_delta_max: float | None = None) -> DeltaController:
     """Load a checkpoint (the shipped default when path is None), refusing a missing, corrupt or mismatched file."""
     path = Path(path) if path is not None else DEFAULT_CHECKPOINT

@@ -31,8 +31,8 @@ class ControllerConfig:
             raise ConfigError(f"encoding must be one of {ENCODINGS}, got {self.encoding!r}")
         if not self.hidden_sizes or min(self.hidden_sizes) < 1:
             raise ConfigError(f"hidden_sizes must be positive layer widths, got {self.hidden_sizes}")
-        if self.delta_max <= 0:
-            raise ConfigError(f"delta_max must be positive, got {self.delta_max}")
+        if not 0 < self.delta_max <= self.workspace_size:  # a step longer than the workspace means nothing
+            raise ConfigError(f"delta_max must be in (0, {self.workspace_size:g}] px, got {self.delta_max}")
 
     @property
     def input_dim(self) -> int:

@@ -8,8 +8,10 @@ displacement magnitude.
 
 from __future__ import annotations
 
+import contextlib
+import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -35,6 +37,13 @@ class TrainConfig:
     threads: int = 1  # fixed so that float reductions, hence the weights, are the same on every machine
 
     def __post_init__(self) -> None:
+        for name in ("learning_rate", "regularization", "alpha", "near_goal_fraction"):
+            if not math.isfinite(getattr(self, name)):
+                raise ConfigError(f"{name} must be a finite number, got {getattr(self, name)}")
+        if not 0.0 <= self.near_goal_fraction <= 1.0:
+            raise ConfigError(f"near_goal_fraction is a share of the samples, in [0, 1]; got {self.near_goal_fraction}")
+        if self.threads < 1:
+            raise ConfigError(f"threads must be >= 1, got {self.threads}")
         if self.samples < self.batch_size or self.batch_size < 1:
             raise ConfigError(f"need samples >= batch_size >= 1, got {self.samples} and {self.batch_size}")
         if not 0.0 < self.alpha <= 1.0:
@@ -60,29 +69,50 @@ def train_controller(config: ControllerConfig, train_config: TrainConfig,
                      on_epoch: Callable[[int, float], None] | None = None) -> TrainResult:
     """Train f_theta with Adam (Eq. 26) on make_dataset(...); on_epoch(epoch, loss) reports progress."""
     started = time.perf_counter()
-    previous_threads = torch.get_num_threads()
-    torch.set_num_threads(train_config.threads)
-    torch.manual_seed(train_config.seed)
-    try:
-        data = make_dataset(train_config.samples, train_config.seed, train_config.alpha, config.delta_max,
-                            config.margin, config.workspace_size,
-                            near_goal_fraction=train_config.near_goal_fraction)
-        inputs = torch.from_numpy(encode(data.states, data.relation_index, config))
-        targets = torch.from_numpy((data.targets / config.delta_max).astype(np.float32))
+    data = make_dataset(train_config.samples, train_config.seed, train_config.alpha, config.delta_max,
+                        config.margin, config.workspace_size, near_goal_fraction=train_config.near_goal_fraction)
+    inputs = encode(data.states, data.relation_index, config)
+    with thread_count(train_config.threads):
+        torch.manual_seed(train_config.seed)  # the initial weights
         model = DeltaController(config)
+    model, loss_value = fit(model, inputs, data.targets / config.delta_max, train_config, on_epoch)
+    with thread_count(train_config.threads):
+        mae = validation_error(model, seed=train_config.seed + 1, alpha=train_config.alpha)
+    return TrainResult(model, train_config, loss_value, mae, time.perf_counter() - started)
+
+
+@contextlib.contextmanager
+def thread_count(threads: int) -> Iterator[None]:
+    previous = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(previous)
+
+
+def fit(model: DeltaController, inputs: np.ndarray, targets: np.ndarray, train_config: TrainConfig,
+        on_epoch: Callable[[int, float], None] | None = None) -> tuple[DeltaController, float]:
+    """Adam (Eq. 26) on encoded inputs (N, d) and targets (N, 2) in units of delta_max, with the bounded
+    output compared to them (Eq. 24-25); seeded, one fixed thread count. Any task encoding uses it.
+    Seed torch (``torch.manual_seed``) before building ``model``: its initial weights are drawn then."""
+    with thread_count(train_config.threads):
+        inputs_t = torch.from_numpy(np.asarray(inputs, dtype=np.float32))
+        targets_t = torch.from_numpy(np.asarray(targets, dtype=np.float32))
+        samples = len(inputs_t)
         optimizer = torch.optim.Adam(model.parameters(), lr=train_config.learning_rate)
-        steps_per_epoch = train_config.samples // train_config.batch_size
+        steps_per_epoch = samples // train_config.batch_size
         schedule = torch.optim.lr_scheduler.CosineAnnealingLR(
             optimizer, T_max=train_config.epochs * steps_per_epoch, eta_min=train_config.learning_rate * 0.01)
         order_generator = torch.Generator().manual_seed(train_config.seed)
         loss_value = float("nan")
         for epoch in range(train_config.epochs):
-            order = torch.randperm(train_config.samples, generator=order_generator)
+            order = torch.randperm(samples, generator=order_generator)
             total = 0.0
             for step in range(steps_per_epoch):
                 batch = order[step * train_config.batch_size:(step + 1) * train_config.batch_size]
-                bounded = torch.tanh(model.preactivation(inputs[batch]))  # (B, 2), displacement / delta_max
-                loss = torch.mean(torch.sum((bounded - targets[batch]) ** 2, dim=1))  # Eq. 24
+                bounded = torch.tanh(model.preactivation(inputs_t[batch]))  # (B, 2), displacement / delta_max
+                loss = torch.mean(torch.sum((bounded - targets_t[batch]) ** 2, dim=1))  # Eq. 24
                 if train_config.regularization:
                     loss = loss + train_config.regularization * torch.mean(torch.sum(bounded**2, dim=1))  # Eq. 25
                 optimizer.zero_grad()
@@ -94,10 +124,7 @@ def train_controller(config: ControllerConfig, train_config: TrainConfig,
             if on_epoch:
                 on_epoch(epoch, loss_value)
         model.eval()
-        mae = validation_error(model, seed=train_config.seed + 1, alpha=train_config.alpha)
-    finally:
-        torch.set_num_threads(previous_threads)
-    return TrainResult(model, train_config, loss_value, mae, time.perf_counter() - started)
+    return model, loss_value
 
 
 @torch.no_grad()

@@ -27,6 +27,9 @@ MANIFEST = "manifest.json"
 RESULTS = "results.jsonl"
 ERRORS = "errors.jsonl"
 REPORT_DIR = "report"
+# what the report reads of every row (nesyctl.rollout.EpisodeRecord plus the runner's keys)
+ROW_FIELDS = ("method", "model", "relation", "phrasing", "episode", "seed", "success", "steps", "distances",
+              "normalized_distances", "trajectory", "optimal_steps")
 
 
 def _fsync_append(path: Path, row: dict[str, Any]) -> None:
@@ -106,7 +109,12 @@ class ResultStore:
         """Finished episodes, the first row of each key only (a duplicate would count twice)."""
         seen: set[tuple] = set()
         unique = []
-        for row in read_jsonl(self.results_path):
+        for number, row in enumerate(read_jsonl(self.results_path), start=1):
+            missing = [name for name in ROW_FIELDS if name not in row] if isinstance(row, dict) else ["all"]
+            if missing:
+                raise ConfigError(f"{self.results_path}: row {number} lacks {', '.join(missing)}; it was not "
+                                  "written by `nesyctl reproduce` (or is damaged): remove that line or pass "
+                                  "another folder")
             key = record_key(row)
             if key not in seen:
                 seen.add(key)

@@ -49,11 +49,16 @@ def load_instructions(path: str | Path, labelled: bool = True) -> list[dict]:
     """
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        lines = path.read_bytes().splitlines()
     except OSError as error:
-        raise ConfigError(f"cannot read instructions file {path}: {error.strerror or error}") from error
+        raise ConfigError(f"cannot read instructions file {path}: {error.strerror or error}") from None
     items = []
-    for number, line in enumerate(lines, start=1):
+    for number, raw in enumerate(lines, start=1):
+        try:
+            line = raw.decode("utf-8")
+        except UnicodeDecodeError as error:
+            raise ConfigError(f"{path}:{number}: not valid UTF-8 text (byte 0x{raw[error.start]:02x} at column "
+                              f"{error.start + 1}); save the file as UTF-8") from None
         if line.strip():
             items.append(_parse_line(line, f"{path}:{number}", labelled))
     if not items:

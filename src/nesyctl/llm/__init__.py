@@ -6,7 +6,15 @@
 """
 
 from nesyctl.llm.base import Backend, Options, Request, Response
-from nesyctl.llm.registry import DEFAULT_MODEL, ModelInfo, UnknownModelError, get_backend, list_models
+from nesyctl.llm.registry import (
+    DEFAULT_MODEL,
+    ModelInfo,
+    UnknownModelError,
+    check_spec,
+    get_backend,
+    get_task_backend,
+    list_models,
+)
 
 __all__ = ["DEFAULT_MODEL", "Backend", "ModelInfo", "Options", "Request", "Response", "UnknownModelError",
-           "get_backend", "list_models"]
+           "check_spec", "get_backend", "get_task_backend", "list_models"]

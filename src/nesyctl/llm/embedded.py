@@ -31,6 +31,8 @@ class EmbeddedModel:
     install: str  # the exact command that makes it available
     description: str
     adapter: str | None = None  # a LoRA adapter file shipped in nesyctl/llm/adapters, applied on the base file
+    task_adapters: tuple[tuple[str, str | None], ...] = ()  # (task, adapter file) for prompts other than the
+    #                                                          relation prompt, e.g. ("program", ...) for scenes
 
 
 SMOLLM2 = EmbeddedModel(
@@ -42,7 +44,8 @@ GEMMA3_270M = EmbeddedModel(
 GEMMA3_270M_NESY = EmbeddedModel(
     name="gemma3-270m-nesy", package=GEMMA3_270M.package, install=GEMMA3_270M.install,
     description="Gemma 3 270M Q4_K_M (Gemma terms) + nesyctl's relation adapter (LoRA, 5 MB, trained by "
-    "`nesyctl specialize` on generated instructions); bare prompt, no examples", adapter="gemma3-270m-nesy.gguf")
+    "`nesyctl specialize` on generated instructions); bare prompt, no examples", adapter="gemma3-270m-nesy.gguf",
+    task_adapters=(("program", "gemma3-270m-nesy-program.gguf"),))
 EMBEDDED_MODELS = {model.name: model for model in (GEMMA3_270M_NESY, SMOLLM2, GEMMA3_270M)}
 ADAPTER_DIR = Path(__file__).parent / "adapters"
 ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "897e9fe6583ff00f2e3af2c5cf641734f380b6d4426e10bf3c63f31b5116b53a"}
@@ -114,14 +117,16 @@ def model_path(name: str) -> Path:
     raise KeyError(name)
 
 
-def adapter_path(name: str) -> Path | None:
-    """The checked LoRA adapter shipped for the embedded model ``name``, or None when it has none."""
+def adapter_path(name: str, task: str | None = None) -> Path | None:
+    """The checked LoRA adapter shipped for the embedded model ``name`` (for ``task``, when given: the adapter
+    for that prompt, or None when it has none), or None when it has none."""
     model = EMBEDDED_MODELS[name]
-    if model.adapter is None:
+    adapter = model.adapter if task is None else dict(model.task_adapters).get(task)
+    if adapter is None or (task is not None and not (ADAPTER_DIR / adapter).is_file()):
         return None
-    path = ADAPTER_DIR / model.adapter
+    path = ADAPTER_DIR / adapter
     fix = "reinstall nesyctl (pip install -e . --force-reinstall --no-deps) or run `nesyctl specialize`"
     if not path.is_file():
         raise ModelNotFoundError(f"the adapter {path} of {name} is missing; {fix}")
-    _check_digest(path, ADAPTER_SHA256[model.adapter], model, fix)
+    _check_digest(path, ADAPTER_SHA256[adapter], model, fix)
     return path

@@ -131,6 +131,14 @@ def _checked_adapter(lora_path: str | None) -> tuple[Path | None, dict[str, obje
     return path.resolve(), metadata
 
 
+def _starts_with_gguf_magic(path: Path) -> bool:
+    try:
+        with path.open("rb") as handle:
+            return handle.read(4) == b"GGUF"
+    except OSError:
+        return False
+
+
 class LlamaCppBackend(Backend):
     """A GGUF model run in this process by llama-cpp-python: grammar-constrained generation and scoring."""
 
@@ -141,8 +149,14 @@ class LlamaCppBackend(Backend):
     def __init__(self, spec: str, path: str | Path, options: LlamaCppOptions, model_name: str | None = None,
                  expected_sha256: str | None = None) -> None:
         path = Path(path).expanduser()
+        if path.is_dir():
+            raise ModelNotFoundError(f"{path} is a folder, not a model file (asked for {spec!r}); "
+                                     "pass gguf:PATH with the path of a .gguf file")
         if not path.is_file():
             raise ModelNotFoundError(f"model file {path} does not exist (asked for {spec!r}); "
+                                     "pass gguf:PATH with the path of a .gguf file")
+        if not _starts_with_gguf_magic(path):
+            raise ModelNotFoundError(f"{path} is not a GGUF model file (asked for {spec!r}); "
                                      "pass gguf:PATH with the path of a .gguf file")
         super().__init__(spec, model_name or path.stem, options)
         self.path = path
@@ -227,5 +241,7 @@ class LlamaCppBackend(Backend):
     def _check_fits(self, needed: int) -> None:
         n_ctx = self.loaded.llm.n_ctx()
         if needed > n_ctx:
+            enough = 1 << (needed - 1).bit_length()  # the next power of two that holds it
             raise ConfigError(f"prompt plus answer need {needed} tokens but {self.spec} has a {n_ctx}-token "
-                              f"context; pass the option n_ctx={2 * n_ctx} or shorten the prompt")
+                              f"context; shorten the instruction or pass the model option n_ctx={enough} "
+                              f"(CLI: --model-option n_ctx={enough})")

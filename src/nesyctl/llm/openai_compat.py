@@ -78,7 +78,10 @@ class OpenAICompatBackend(Backend):
         if from_spec:
             return normalize_base_url(from_spec)
         if preset.env_var and os.environ.get(preset.env_var):
-            return normalize_base_url(os.environ[preset.env_var], default_port=OLLAMA_PORT)
+            try:
+                return normalize_base_url(os.environ[preset.env_var], default_port=OLLAMA_PORT)
+            except ConfigError as error:
+                raise ConfigError(f"${preset.env_var}: {error}; fix or unset {preset.env_var}") from None
         if preset.default_base_url is None:
             raise ConfigError(f"{preset.name}: needs an address, as in {preset.example!r}")
         return preset.default_base_url
@@ -181,7 +184,8 @@ class OpenAICompatBackend(Backend):
         fix = f"{self.preset.start_hint}, or pass --model with another address"
         if isinstance(error, self._openai.APITimeoutError):
             return BackendUnavailableError(f"{where} did not answer within {self.options.timeout_s:g} s; "
-                                           "check the server or raise the timeout_s option")
+                                           "check the server or raise the timeout_s option "
+                                           f"(CLI: --model-option timeout_s={2 * self.options.timeout_s:g})")
         if isinstance(error, self._openai.APIConnectionError):
             reason = _connection_reason(error)
             if reason == CONNECTION_REFUSED:

@@ -9,8 +9,11 @@ Adding a server is adding a :class:`Preset` here, not a class.
 
 from __future__ import annotations
 
+import urllib.parse
 from dataclasses import dataclass, field
 from typing import Any, Literal
+
+from nesyctl.errors import ConfigError
 
 # How a JSON schema is sent on the chat endpoint.
 ChatSchemaStyle = Literal["json_schema", "json_object"]
@@ -89,4 +92,18 @@ def normalize_base_url(address: str, default_port: int | None = None) -> str:
     if default_port is not None and ":" not in host:
         host = f"{host}:{default_port}"
     address = f"{scheme}://{host}{slash}{path}"
-    return address if address.endswith("/v1") else f"{address}/v1"
+    address = address if address.endswith("/v1") else f"{address}/v1"
+    _check_address(address)
+    return address
+
+
+def _check_address(address: str) -> None:
+    """A server address must be http(s)://HOST[:PORT]/...; a bad one is a ConfigError, not InvalidURL later."""
+    parts = urllib.parse.urlsplit(address)
+    try:
+        port = parts.port  # raises ValueError for a non-numeric or out-of-range port
+    except ValueError:
+        port = -1
+    if parts.scheme not in ("http", "https") or not parts.hostname or port == -1:
+        raise ConfigError(f"bad server address {address!r}: expected http://HOST:PORT (a port of 1-65535), "
+                          "e.g. http://127.0.0.1:11434")

@@ -80,10 +80,51 @@ def get_backend(spec: str | None = None, **options: Any) -> Backend:
         return _CACHE[key]
 
 
+def get_task_backend(spec: str | None, task: str, **options: Any) -> Backend:
+    """The backend of ``spec`` for another prompt than the relation prompt (``task="program"``, the scene
+    programs): an embedded model with an adapter for that task gets it instead of its relation adapter, one
+    without gets the bare base model; any other spec is the same backend as ``get_backend`` gives."""
+    spec = (spec or DEFAULT_MODEL).strip()
+    if spec in embedded.EMBEDDED_MODELS and embedded.EMBEDDED_MODELS[spec].adapter and "lora_path" not in options:
+        adapter = embedded.adapter_path(spec, task)
+        options = {**options, "lora_path": str(adapter) if adapter else None}
+    return get_backend(spec, **options)
+
+
+def check_spec(spec: str) -> None:
+    """Raise the error ``get_backend(spec)`` would raise for a spec that cannot work, without loading a model
+    or calling a server: an unknown name, a missing package or file, a malformed address."""
+    spec = spec.strip()
+    prefix, separator, rest = spec.partition(":")
+    if spec in embedded.EMBEDDED_MODELS:
+        model = embedded.EMBEDDED_MODELS[spec]
+        if not embedded.is_installed(model):
+            raise ModelNotFoundError(f"model {spec!r} needs the package {model.package}: {model.install}")
+        return
+    if not separator or not rest:
+        raise UnknownModelError(f"unknown model {spec!r}; known: {', '.join(known_specs())} "
+                                "(see `nesyctl models`)")
+    if prefix == GGUF_PREFIX:
+        path, marker, adapter = rest.partition(LORA_MARKER)
+        for kind, file in (("model file", path), ("LoRA adapter", adapter if marker else None)):
+            if file is not None and not Path(file).expanduser().is_file():
+                raise ModelNotFoundError(f"{kind} {file} does not exist or is not a file (asked for {spec!r})")
+        return
+    if prefix not in PRESETS:
+        raise UnknownModelError(f"unknown model prefix {prefix!r} in {spec!r}; known: "
+                                f"{', '.join(known_specs())} (see `nesyctl models`)")
+    preset = PRESETS[prefix]
+    if preset.default_base_url is None:
+        base_url, hash_mark, model_name = rest.rpartition(OPENAI_MODEL_SEPARATOR)
+        if not hash_mark or not base_url or not model_name:
+            raise UnknownModelError(f"{spec!r} needs an address and a model, as in {preset.example!r}")
+        normalize_base_url(base_url)
+
+
 def _make(spec: str, prefix: str, separator: str, rest: str, options: dict[str, Any]) -> Backend:
     if spec in embedded.EMBEDDED_MODELS:
-        adapter = embedded.adapter_path(spec)
-        if adapter is not None and "lora_path" not in options:
+        adapter = embedded.adapter_path(spec) if "lora_path" not in options else None
+        if adapter is not None:
             options = {**options, "lora_path": str(adapter)}
         parsed = LlamaCppBackend.parse_options(spec, options)
         return LlamaCppBackend(spec, embedded.model_path(spec), parsed, model_name=spec,

@@ -23,8 +23,9 @@ def _controller(checkpoint: str | None, delta_max: float | None):
 
 
 def make_policy(method: str, model: str | None = None, replan: str = "every_step", checkpoint: str | None = None,
-                delta_max: float | None = None, **reasoner_options) -> Policy:
-    """Build a policy by method name; `model` is a backend spec (default: the embedded default model)."""
+                delta_max: float | None = None, model_options: dict | None = None, **reasoner_options) -> Policy:
+    """Build a policy by method name; `model` is a backend spec (default: the embedded default model) and
+    `model_options` its backend options (`get_backend(model, **model_options)`, e.g. n_ctx, timeout_s)."""
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     if replan not in REPLAN_MODES:
@@ -32,7 +33,7 @@ def make_policy(method: str, model: str | None = None, replan: str = "every_step
     if method == "llm":
         from nesyctl.symbolic import CoordinateReasoner
 
-        spec, backend = _backend(model)
+        spec, backend = _backend(model, model_options)
         return LLMOnlyPolicy(CoordinateReasoner(backend), spec)
     controller = _controller(checkpoint, delta_max)
     if method == "dl":
@@ -43,15 +44,15 @@ def make_policy(method: str, model: str | None = None, replan: str = "every_step
         return RuleDLPolicy(controller, KeywordRelationParser())
     from nesyctl.symbolic import RelationReasoner
 
-    spec, backend = _backend(model)
+    spec, backend = _backend(model, model_options)
     return LLMDLPolicy(controller, RelationReasoner(backend, **reasoner_options), spec, replan=replan)
 
 
-def _backend(model: str | None):
+def _backend(model: str | None, options: dict | None):
     from nesyctl.llm import DEFAULT_MODEL, get_backend
 
     spec = model or DEFAULT_MODEL
-    return spec, get_backend(spec)
+    return spec, get_backend(spec, **(options or {}))
 
 
 __all__ = ["LLM_METHODS", "METHODS", "REPLAN_MODES", "DLPolicy", "LLMDLPolicy", "LLMOnlyPolicy", "Policy",

@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from nesyctl.errors import ConfigError
+
 
 @dataclass
 class PolicyStats:
@@ -48,12 +50,18 @@ class Policy(ABC):
         self.stats = PolicyStats()
         self.instruction = ""
         self.oracle_relation: str | None = None
+        self.started = False  # reset() has been called
 
     def reset(self, info: Mapping[str, Any]) -> None:
         """Start an episode: read the instruction (and the oracle relation) from the env's reset info."""
         self.stats = PolicyStats()
         self.instruction = str(info.get("instruction", ""))
         self.oracle_relation = info.get("relation")
+        self.started = True
+
+    def require_reset(self) -> None:
+        if not self.started:
+            raise ConfigError(f"call {type(self).__name__}.reset(info) with the env's reset info before act()")
 
     @abstractmethod
     def act(self, observation: np.ndarray) -> np.ndarray:

@@ -22,6 +22,7 @@ class ControllerPolicy(Policy):
 
     def move(self, observation: np.ndarray, relation: str | None) -> np.ndarray:
         """The env action for `relation`; holding still (zero) when there is no relation to act on."""
+        self.require_reset()
         self.stats.relations.append(relation or "none")
         if relation is None or relation == "none":
             return np.zeros(2)

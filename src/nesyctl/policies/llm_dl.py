@@ -36,6 +36,7 @@ class LLMDLPolicy(ControllerPolicy):
         self._relation, self._last_distance = None, None
 
     def act(self, observation: np.ndarray) -> np.ndarray:
+        self.require_reset()
         if self._needs_decision(observation):
             self._relation = self.decide(observation)
         if self._relation in rel.RELATIONS:

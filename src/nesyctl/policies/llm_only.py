@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from nesyctl.errors import ConfigError
 from nesyctl.policies.base import Policy
+from nesyctl.relations import WORKSPACE_SIZE
 
 
 class LLMOnlyPolicy(Policy):
@@ -26,8 +28,13 @@ class LLMOnlyPolicy(Policy):
     def reset(self, info) -> None:
         super().reset(info)
         self.action_scale = float(info["action_scale"])
+        if self.action_scale < WORKSPACE_SIZE:
+            raise ConfigError(f"LLM-only moves to the coordinates the model writes, but this env bounds each move to "
+                              f"{self.action_scale:g} px; make it with nesyctl.env.make_env(bounded=False) or "
+                              "gymnasium.make('nesyctl/PlanarRelation-v0', bounded=False)")
 
     def act(self, observation: np.ndarray) -> np.ndarray:
+        self.require_reset()
         decision = self.reasoner.predict(self.instruction, observation)
         if decision.attempts == 0:  # an exact repeat of an earlier query, answered from the reasoner's memory
             self.stats.repeated_queries += 1

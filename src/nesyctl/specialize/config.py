@@ -1,17 +1,21 @@
-"""Hyper-parameters of a relation adapter (kept apart from the training code, which imports torch)."""
+"""Hyper-parameters of an adapter (kept apart from the training code, which imports torch)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from nesyctl.errors import ConfigError
 
 TARGET_MODULES = ("q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj")
+TASKS = ("relation", "program")  # the relation prompt (paper task) or the scene program prompt
 
 
 @dataclass(frozen=True)
 class SpecializeConfig:
-    """Hyper-parameters of the shipped adapter (README, "Specialized default model")."""
+    """Hyper-parameters of the shipped relation adapter (README, "Specialized default model");
+    :meth:`for_task` gives the program adapter's."""
+
+    task: str = "relation"
 
     examples: int = 6000  # generated bank instructions of the original categories (canonical ... unknown)
     hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...)
@@ -27,7 +31,18 @@ class SpecializeConfig:
     threads: int = 2
     target_modules: tuple[str, ...] = field(default=TARGET_MODULES)
 
+    @classmethod
+    def for_task(cls, task: str) -> SpecializeConfig:
+        """The shipped adapter's settings for ``task``."""
+        if task not in TASKS:
+            raise ConfigError(f"unknown task {task!r}; choose one of {', '.join(TASKS)}")
+        if task == "program":  # longer answers, a richer language: more examples and steps
+            return replace(cls(), task=task, examples=8000, hardening_examples=0, steps=600)
+        return cls()
+
     def __post_init__(self) -> None:
+        if self.task not in TASKS:
+            raise ConfigError(f"unknown task {self.task!r}; choose one of {', '.join(TASKS)}")
         for name in ("examples", "steps", "batch_size", "rank", "threads"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from nesyctl.language import generate
 from nesyctl.language.generator import ADVERSARIAL_CATEGORIES
 from nesyctl.relations import WORKSPACE_SIZE
-from nesyctl.symbolic.bank import BANK_SPLIT, load_bank
+from nesyctl.symbolic.bank import BANK_SPLIT, load_normalizer
 from nesyctl.symbolic.prompt import specialized_relation_prompt
 
 ANSWER_SUFFIX = '"}'  # closes the JSON object after the label
@@ -42,7 +42,7 @@ def training_examples(n: int, seed: int, hardening: int = 0) -> list[TrainingExa
     """``n`` examples of the original categories and ``hardening`` of the hardening ones, from the bank split
     drawn with ``seed``, each with its own random state (same seed), shuffled together."""
     rng = random.Random(seed)
-    normalizer = load_bank().normalizer
+    normalizer = load_normalizer()
     items = generate(n, seed, split=BANK_SPLIT)
     if hardening:
         items += generate(hardening, seed + HARDENING_SEED_OFFSET, split=BANK_SPLIT,
@@ -55,3 +55,15 @@ def training_examples(n: int, seed: int, hardening: int = 0) -> list[TrainingExa
         examples.append(TrainingExample(prompt, item["relation"] + ANSWER_SUFFIX, item["relation"],
                                         item["category"]))
     return examples
+
+
+def program_examples(n: int, seed: int) -> list[TrainingExample]:
+    """``n`` scene instructions of the bank split in the program prompt, answered by their description program."""
+    from nesyctl.scenes.language.bank import load_scene_normalizer
+    from nesyctl.scenes.language.generator import generate as generate_scene
+    from nesyctl.scenes.reasoner import program_prompt
+
+    normalizer = load_scene_normalizer()
+    return [TrainingExample(program_prompt(normalizer(item["instruction"])), f" {item['parse']}\n",
+                            item["parse"].split()[4] if item["parse"] != "none" else "none", item["category"])
+            for item in generate_scene(n, seed, split=BANK_SPLIT)]

@@ -21,8 +21,10 @@ from nesyctl.llm.base import file_sha256
 from nesyctl.llm.gguf_check import SPECIALIZATION_KEY
 from nesyctl.specialize.adapter_gguf import write_lora_gguf
 from nesyctl.specialize.config import SpecializeConfig
-from nesyctl.specialize.data import TrainingExample, training_examples
+from nesyctl.specialize.data import TrainingExample, program_examples, training_examples
 from nesyctl.symbolic.prompt import SPECIALIZED_RELATION_FORMAT
+
+PROGRAM_FORMAT = "nesyctl-program-v1"  # = nesyctl.scenes.reasoner.PROGRAM_FORMAT (checked by the tests)
 
 INSTALL_HINT = "pip install 'nesyctl[specialize]' (transformers and peft)"
 
@@ -81,7 +83,11 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
                            target_modules=list(config.target_modules), layers_to_transform=layers)
     model = peft.get_peft_model(model, lora)
     causal_lm = model.base_model.model
-    examples = training_examples(config.examples, config.seed, config.hardening_examples)
+    if config.task == "program":
+        examples, fmt = program_examples(config.examples, config.seed), PROGRAM_FORMAT
+    else:
+        examples = training_examples(config.examples, config.seed, config.hardening_examples)
+        fmt = SPECIALIZED_RELATION_FORMAT
     order = random.Random(config.seed)
     optimizer = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad],
                                   lr=config.learning_rate, weight_decay=0.0)
@@ -108,13 +114,13 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
         losses.append(float(loss.detach()))
         if step % 20 == 0 or step == config.steps - 1:
             log(f"step {step + 1}/{config.steps}  loss {losses[-1]:.4f}  {time.perf_counter() - start:.0f} s")
-    summary = {"format": SPECIALIZED_RELATION_FORMAT, "nesyctl_version": __version__, "config": asdict(config),
+    summary = {"format": fmt, "nesyctl_version": __version__, "config": asdict(config),
                "base_model": base_gguf.name, "base_sha256": file_sha256(base_gguf),
                "final_loss": sum(losses[-20:]) / len(losses[-20:]), "train_seconds": time.perf_counter() - start}
     tensors = {name: value.detach().cpu().numpy() for name, value in model.state_dict().items() if "lora_" in name}
     architecture = _gguf_architecture(model.config.model_type)
     write_lora_gguf(out, tensors, config.alpha, architecture, name=Path(out).stem,
-                    metadata={SPECIALIZATION_KEY: SPECIALIZED_RELATION_FORMAT,
+                    metadata={SPECIALIZATION_KEY: fmt,
                               "nesyctl.summary": json.dumps(summary, sort_keys=True)})
     return summary
 

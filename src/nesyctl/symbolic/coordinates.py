@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 from nesyctl.errors import ConfigError
 from nesyctl.llm import Backend, Request
 from nesyctl.relations import MARGIN_PX, NO_RELATION, RELATIONS, axis_and_sign, goal_line
-from nesyctl.symbolic.bank import load_bank
+from nesyctl.symbolic.bank import load_normalizer
 from nesyctl.symbolic.prompt import coordinate_prompt
 from nesyctl.symbolic.reasoner import MAX_ATTEMPTS
 from nesyctl.symbolic.schema import COORDINATE_SCHEMA, coordinate_grammar, parse_coordinates
@@ -83,7 +83,7 @@ class CoordinateReasoner:
         sent again. This keeps a stuck LLM-only episode from costing T full generations.
         """
         start = time.perf_counter()
-        text = load_bank().normalizer(instruction) if self.normalize else instruction
+        text = load_normalizer()(instruction) if self.normalize else instruction
         prompt = coordinate_prompt(text, state, self._examples)
         if prompt in self._answers:
             self._answers.move_to_end(prompt)

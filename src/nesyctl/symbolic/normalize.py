@@ -81,15 +81,30 @@ class Normalizer:
             documents += 1
             for word in set(_WORD.findall(text.lower())):
                 counts[word] = counts.get(word, 0) + 1
-        self.vocabulary = frozenset(counts)
         threshold = TARGET_SHARE * documents
         targets = sorted((word for word, count in counts.items()
                           if word.isalpha() and (word in BASE_VOCABULARY or count >= threshold)),
                          key=lambda word: (-counts[word], word))  # most frequent first: it wins ties
+        self._set(counts, targets)
+
+    def _set(self, vocabulary: Iterable[str], targets: list[str]) -> None:
+        self.vocabulary = frozenset(vocabulary)
+        self.targets = list(targets)
         self._targets_by_length: dict[int, list[str]] = {}
         for word in targets:
             self._targets_by_length.setdefault(len(word), []).append(word)
         self._cache: dict[str, str] = {}
+
+    def to_dict(self) -> dict[str, list[str]]:
+        """What the normalizer learned from its texts, as plain JSON data (see :meth:`from_dict`)."""
+        return {"vocabulary": sorted(self.vocabulary), "targets": self.targets}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, list[str]]) -> Normalizer:
+        """The normalizer :meth:`to_dict` described, without the texts it was fitted on."""
+        normalizer = cls()
+        normalizer._set(data["vocabulary"], data["targets"])
+        return normalizer
 
     def repair(self, word: str) -> str:
         """The target word that ``word`` is a slip of, if ``word`` is unknown; otherwise ``word`` itself."""

@@ -32,7 +32,7 @@ from typing import Literal
 from nesyctl.errors import ConfigError
 from nesyctl.llm import Backend, Request
 from nesyctl.relations import LABELS, NO_RELATION
-from nesyctl.symbolic.bank import DEFAULT_BANK_SEED, DEFAULT_BANK_SIZE, ExampleBank, load_bank
+from nesyctl.symbolic.bank import DEFAULT_BANK_SEED, DEFAULT_BANK_SIZE, ExampleBank, load_bank, load_normalizer
 from nesyctl.symbolic.prompt import (
     LEGACY_RELATION_FORMATS,
     SPECIALIZED_RELATION_FORMAT,
@@ -126,7 +126,8 @@ class RelationReasoner:
         if instruction not in self._examples_for:
             if len(self._examples_for) >= MEMO_LIMIT:
                 self._examples_for.clear()
-            normalize = self.bank.normalizer if self.options.normalize else _collapse_spaces
+            normalize = (load_normalizer(self.options.bank_size, self.options.bank_seed) if self.options.normalize
+                         else _collapse_spaces)
             text = normalize(instruction)
             retrieve = self.options.examples and not self.specialized  # a fine-tuned model reads no examples
             shots = self.bank.nearest(text, self.options.examples) if retrieve else []

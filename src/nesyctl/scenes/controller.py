@@ -1,0 +1,181 @@
+"""The delta controller for any program step: (mover, anchor, relation) -> a bounded move.
+
+One network for all 19 relations, the paper's MLP (Eq. 14-16, :class:`nesyctl.controller.DeltaController`)
+with a richer task encoding::
+
+    u = [p / C, a / C, (a - p) / C, (a - p) / |a - p|, |a - p| / C, one_hot(relation)]      (B, 28)
+
+p is the moved object's centre, a the step's anchor (target object, region centre, or where a shift began).
+It is trained as the paper's controller is (Eq. 24, Adam), on synthetic geometry: the target is the per-axis
+clipped move towards the goal region's L-infinity-nearest point (:func:`nesyctl.scenes.predicates.goal_points`),
+which reaches the region in the fewest steps the bound allows.
+
+Worked example: ``next_to`` with p = (100, 100), a = (400, 400). The region is the disc of radius 110 around
+a; its L-inf nearest point (3 px inside) is q = (324.3, 324.3), so the target is (+100, +100) px (clipped),
+three steps in all - the optimal bound ceil(222.2 / 100) = 3.
+
+Samples: relations uniform; for shifts the anchor is near the mover (a shift starts where the object stands),
+for ``in`` it is one of the 9 region centres; ``near_goal_fraction`` of the samples put the mover within 1.5
+delta_max of its goal point, where one px of error costs a whole step.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from nesyctl.controller.checkpoint import read_checkpoint, save_controller
+from nesyctl.controller.model import DeltaController
+from nesyctl.controller.train import TrainConfig, fit, thread_count
+from nesyctl.errors import CheckpointError, ConfigError
+from nesyctl.scenes import constants as c
+from nesyctl.scenes import predicates
+from nesyctl.scenes.program import IN_REGION, REGIONS, RELATIONS, SHIFTS
+
+KIND = "nesyctl-scene-controller"  # header field that tells a scene checkpoint from the paper's
+DEFAULT_SCENE_CHECKPOINT = Path(__file__).with_name("controller.npz")  # shipped, `nesyctl train --env scene`
+_RETRAIN = "retrain it with `nesyctl train --env scene --out PATH` or omit --checkpoint to use the shipped one"
+_SHIFT_INDICES = [predicates.relation_index(name) for name in SHIFTS]
+_IN_INDEX = predicates.relation_index(IN_REGION)
+# away_from's goal hugs the walls and corners (its nearest far point may flip sides): it gets more samples
+RELATION_WEIGHTS = {"away_from": 4.0, "next_to": 1.5, IN_REGION: 1.5}
+
+
+@dataclass
+class SceneControllerConfig:
+    """Architecture and geometry of the scene controller."""
+
+    hidden_sizes: tuple[int, ...] = (256, 256)
+    delta_max: float = 100.0
+    workspace_size: float = c.WORKSPACE_SIZE
+    kind: str = KIND
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.hidden_sizes = tuple(int(n) for n in self.hidden_sizes)
+        if not self.hidden_sizes or min(self.hidden_sizes) < 1:
+            raise ConfigError(f"hidden_sizes must be positive layer widths, got {self.hidden_sizes}")
+        if not 0 < self.delta_max <= self.workspace_size:
+            raise ConfigError(f"delta_max must be in (0, {self.workspace_size:g}] px, got {self.delta_max}")
+
+    @property
+    def input_dim(self) -> int:
+        return 9 + len(RELATIONS)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def encode(movers: np.ndarray, anchors: np.ndarray, relation_index: np.ndarray,
+           config: SceneControllerConfig) -> np.ndarray:
+    """(B, 2), (B, 2), (B,) -> (B, 28) float32 (module docstring)."""
+    p = np.asarray(movers, dtype=np.float64).reshape(-1, 2) / config.workspace_size
+    a = np.asarray(anchors, dtype=np.float64).reshape(-1, 2) / config.workspace_size
+    offset = a - p
+    length = np.linalg.norm(offset, axis=1, keepdims=True)
+    direction = offset / np.maximum(length, 1e-6)  # the disc relations' radial direction
+    task = np.eye(len(RELATIONS))[np.asarray(relation_index, dtype=int)]
+    return np.concatenate([p, a, offset, direction, length, task], axis=1).astype(np.float32)
+
+
+class SceneController:
+    """The trained network behind one call per control step."""
+
+    def __init__(self, model: DeltaController) -> None:
+        self.model = model
+        self.config: SceneControllerConfig = model.config
+
+    @torch.no_grad()
+    def predict(self, mover: np.ndarray, anchor: np.ndarray, relation: str) -> np.ndarray:
+        """The move (dx, dy) in px for one step of ``relation``."""
+        u = torch.from_numpy(encode(mover, anchor, [predicates.relation_index(relation)], self.config))
+        return self.model(u)[0].double().numpy()
+
+
+def make_dataset(n: int, seed: int, delta_max: float, near_goal_fraction: float = 0.5):
+    """(movers, anchors, relation indices, targets in px): the module docstring's samples."""
+    rng = np.random.default_rng(seed)
+    size = c.WORKSPACE_SIZE
+    weights = np.array([RELATION_WEIGHTS.get(name, 1.0) for name in RELATIONS])
+    relation = rng.choice(len(RELATIONS), size=n, p=weights / weights.sum())
+    movers = rng.uniform(0.0, size, size=(n, 2))
+    anchors = rng.uniform(0.0, size, size=(n, 2))
+    shifts = np.isin(relation, _SHIFT_INDICES)
+    anchors[shifts] = np.clip(movers[shifts] + rng.uniform(-2.5, 2.5, size=(int(shifts.sum()), 2)) * c.SHIFT_PX,
+                              0.0, size)
+    regions = relation == _IN_INDEX
+    centres = np.array(list(REGIONS.values()))
+    anchors[regions] = centres[rng.integers(len(centres), size=int(regions.sum()))]
+    near = rng.random(n) < near_goal_fraction
+    goals = predicates.goal_points(relation, movers, anchors)
+    offsets = rng.uniform(-1.5, 1.5, size=(n, 2)) * delta_max
+    movers[near] = np.clip(goals[near] + offsets[near], 0.0, size)
+    targets = np.clip(predicates.goal_points(relation, movers, anchors) - movers, -delta_max, delta_max)
+    return movers, anchors, relation, targets
+
+
+@dataclass
+class SceneTrainResult:
+    controller: SceneController
+    final_loss: float
+    validation_mae_px: float
+    seconds: float
+
+
+DEFAULT_TRAIN = TrainConfig(samples=400_000, epochs=40, batch_size=1024, learning_rate=3e-3)
+
+
+def train_scene_controller(config: SceneControllerConfig | None = None, train_config: TrainConfig = DEFAULT_TRAIN,
+                           on_epoch: Callable[[int, float], None] | None = None) -> SceneTrainResult:
+    config = config or SceneControllerConfig()
+    started = time.perf_counter()
+    movers, anchors, relation, targets = make_dataset(train_config.samples, train_config.seed, config.delta_max,
+                                                      train_config.near_goal_fraction)
+    with thread_count(train_config.threads):
+        torch.manual_seed(train_config.seed)  # the initial weights
+        model = DeltaController(config)
+    model, loss = fit(model, encode(movers, anchors, relation, config), targets / config.delta_max, train_config,
+                      on_epoch)
+    controller = SceneController(model)
+    with thread_count(train_config.threads):
+        mae = validation_error(controller, seed=train_config.seed + 1)
+    return SceneTrainResult(controller, loss, mae, time.perf_counter() - started)
+
+
+@torch.no_grad()
+def validation_error(controller: SceneController, seed: int, samples: int = 20_000) -> float:
+    """Mean absolute error in px between the controller's moves and the targets, on fresh samples."""
+    config = controller.config
+    movers, anchors, relation, targets = make_dataset(samples, seed, config.delta_max)
+    predicted = controller.model(torch.from_numpy(encode(movers, anchors, relation, config))).double().numpy()
+    return float(np.mean(np.abs(predicted - targets)))
+
+
+def save_scene_controller(controller: SceneController, path: str | Path, metadata: dict | None = None) -> Path:
+    return save_controller(controller.model, path, metadata)
+
+
+def load_scene_controller(path: str | Path | None = None, expect_delta_max: float | None = None) -> SceneController:
+    """The shipped scene controller (or the checkpoint at ``path``), checked like the paper's."""
+    path = Path(path) if path is not None else DEFAULT_SCENE_CHECKPOINT
+    header, arrays = read_checkpoint(path)
+    try:
+        if header["config"].get("kind") != KIND:
+            raise ValueError("it is not a scene controller (train one with `nesyctl train --env scene`)")
+        config = SceneControllerConfig(**header["config"])
+        model = DeltaController(config)
+        model.load_state_dict({name: torch.from_numpy(array) for name, array in arrays.items()})
+    except (TypeError, KeyError, RuntimeError, ValueError) as error:
+        first = str(error).strip().splitlines()[0]
+        raise CheckpointError(f"scene controller checkpoint {path} does not fit ({first}); {_RETRAIN}") from None
+    if expect_delta_max is not None and abs(config.delta_max - expect_delta_max) > 1e-9:
+        raise CheckpointError(f"scene controller {path} was trained for delta_max={config.delta_max:g} px but the "
+                              f"run uses {expect_delta_max:g}; train one with `nesyctl train --env scene "
+                              f"--delta-max {expect_delta_max:g} --out PATH`")
+    model.eval()
+    return SceneController(model)

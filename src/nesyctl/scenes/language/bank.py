@@ -1,0 +1,73 @@
+"""The scene example bank: worked examples for few-shot prompting and the normalizer fitted on its words.
+
+Only the ``bank`` split goes into prompts and training. The default bank's normalizer is shipped
+(``data/normalizer.json``, checked against a fresh fit by the tests), so a specialized model's first decision
+needs no bank at all; the examples are generated only when a model is prompted with them.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from nesyctl.scenes.language.generator import generate
+from nesyctl.symbolic.normalize import Normalizer
+from nesyctl.symbolic.retrieval import Example, ExampleIndex
+
+BANK_SPLIT = "bank"
+BANK_SIZE, BANK_SEED = 2000, 0
+SHIPPED_NORMALIZER = Path(__file__).parent / "data" / "normalizer.json"
+
+
+def fit_normalizer(items: list[dict]) -> Normalizer:
+    return Normalizer(item["instruction"] for item in items if item["category"] != "noisy")
+
+
+@functools.lru_cache(maxsize=1)
+def load_scene_normalizer() -> Normalizer:
+    if SHIPPED_NORMALIZER.is_file():
+        return Normalizer.from_dict(json.loads(SHIPPED_NORMALIZER.read_text(encoding="utf-8")))
+    return fit_normalizer(generate(BANK_SIZE, BANK_SEED, split=BANK_SPLIT))
+
+
+def write_scene_normalizer() -> Path:
+    normalizer = fit_normalizer(generate(BANK_SIZE, BANK_SEED, split=BANK_SPLIT))
+    SHIPPED_NORMALIZER.parent.mkdir(exist_ok=True)
+    SHIPPED_NORMALIZER.write_text(json.dumps(normalizer.to_dict(), separators=(",", ":")) + "\n", encoding="utf-8")
+    return SHIPPED_NORMALIZER
+
+
+@dataclass(frozen=True)
+class SceneBank:
+    normalizer: Normalizer
+    examples: tuple[tuple[str, str], ...]  # (normalized instruction, parse)
+    index: ExampleIndex | None
+
+    def nearest(self, normalized_instruction: str, k: int) -> list[tuple[str, str]]:
+        """The k most similar examples as (instruction, parse), most similar last."""
+        if self.index is None:
+            return []
+        found = self.index.nearest(normalized_instruction, k)
+        by_text = dict(self.examples)
+        return [(example.instruction, by_text[example.instruction]) for example, _ in reversed(found)]
+
+
+@functools.lru_cache(maxsize=1)
+def load_scene_bank() -> SceneBank:
+    """Normalizer only; the examples come with :func:`load_scene_examples`."""
+    return SceneBank(load_scene_normalizer(), (), None)
+
+
+@functools.lru_cache(maxsize=1)
+def load_scene_examples() -> SceneBank:
+    normalizer = load_scene_normalizer()
+    examples: dict[str, str] = {}
+    for item in generate(BANK_SIZE, BANK_SEED, split=BANK_SPLIT):
+        examples.setdefault(normalizer(item["instruction"]), item["parse"])
+    pairs = tuple(examples.items())
+    # the first relation word (or none) stands for the label the retrieval's weights tell apart
+    index = ExampleIndex(tuple(Example(text, parse.split()[4] if parse != "none" else "none")
+                               for text, parse in pairs))
+    return SceneBank(normalizer, pairs, index)
