@@ -12,7 +12,8 @@ from collections.abc import Sequence
 
 from nesyctl.errors import NesyctlError
 
-COMMANDS = ("train", "run", "parse", "eval_parse", "models", "reproduce", "report", "specialize", "doctor")
+COMMANDS = ("train", "run", "parse", "eval_parse", "models", "reproduce", "report", "specialize", "doctor",
+            "demo")
 
 
 class _Parser(argparse.ArgumentParser):

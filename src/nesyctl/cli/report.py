@@ -23,5 +23,6 @@ def handler(args: argparse.Namespace) -> int:
     if not args.directory.is_dir():
         raise ConfigError(f"{args.directory} is not a folder; pass the --out folder of `nesyctl reproduce`")
     files = write_report(args.directory)
-    print(f"{len(files.tables)} tables and {len(files.figures)} figures; open {files.index}")
+    print(f"{len(files.tables)} tables, {len(files.figures)} figures and {len(files.animations)} animations; "
+          f"open {files.index}")
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON, PRESETS
 from nesyctl.relations import RELATIONS
@@ -28,6 +29,8 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--horizon", type=int, default=DEFAULT_HORIZON, help="horizon T in steps")
     parser.add_argument("--checkpoint", default=None, help="controller checkpoint (default: the shipped one)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--gif", type=Path, default=None, metavar="OUT.gif",
+                        help="write the first episode (the first relation's, with several) as an animated GIF")
     parser.set_defaults(func=run)
 
 
@@ -40,6 +43,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes must be at least 1, got {args.episodes}")
+    if args.gif is not None and args.gif.suffix.lower() != ".gif":
+        raise ConfigError(f"--gif {args.gif} must end in .gif, e.g. --gif episode.gif")
     if args.instruction is not None and not args.instruction.strip():
         raise ConfigError("--instruction is empty; give the instruction text, e.g. \"Move red above blue\"")
     policy = make_policy(args.method, model=args.model, replan=args.replan, checkpoint=args.checkpoint,
@@ -57,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
             done = summarize([r for r in records if r["relation"] == relation])
             print(f"{relation:9s} success {done['success_rate']:.3f}  avg steps {_fmt(done['avg_steps'])}  "
                   f"optimal {done['mean_optimal_steps']:.2f}", file=sys.stderr, flush=True)
+    if args.gif is not None:
+        _write_gif(args.gif, records[0])
     summary = {"method": args.method, "model": policy.model_spec, "task": args.task, "preset": args.preset,
                "episodes": len(records), "delta_max": args.delta_max, "horizon": args.horizon,
                "replan": args.replan, "seed": args.seed, **summarize(records)}
@@ -67,6 +74,15 @@ def run(args: argparse.Namespace) -> int:
         for key, value in summary.items():
             print(f"{key:24s} {value}")
     return 0
+
+
+def _write_gif(path: Path, record: dict) -> None:
+    from nesyctl.animation import episode_frames, gif_bytes
+
+    frames = episode_frames(record)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(gif_bytes(frames))
+    print(f"wrote {path} ({len(frames)} frames: {record['relation']}, seed {record['seed']})", file=sys.stderr)
 
 
 def _fmt(value) -> str:

@@ -27,6 +27,7 @@ METHOD_COLOURS = {"dl": "#4c72b0", "llm": "#dd8452", "llm+dl": "#55a868", "rule+
 DEFAULT_COLOUR = "#777777"
 LEGEND_HEADROOM = 1.2
 RATE_LIMITS = (0.0, 1.2)  # success-rate axes: [0, 1] plus legend headroom
+CAPTION_MARGIN = 0.07  # fraction of the figure height kept for one line of caption below the axes
 
 
 def colour(method: str) -> str:
@@ -37,8 +38,9 @@ def label(method: str) -> str:
     return METHOD_LABELS.get(method, method)
 
 
-def save(figure: plt.Figure, path: Path) -> Path:
-    figure.tight_layout()
+def save(figure: plt.Figure, path: Path, bottom: float = 0.0) -> Path:
+    """Lay out (leaving ``bottom``, a fraction of the height, free for a caption), write the PNG, close."""
+    figure.tight_layout(rect=(0.0, bottom, 1.0, 1.0))
     figure.savefig(path, dpi=DPI)
     plt.close(figure)
     return path

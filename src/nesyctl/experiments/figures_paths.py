@@ -1,12 +1,16 @@
 """Figures over time and space: distance-to-goal curves (paper Figs. 5 and S3) and example trajectories.
 
 Curves: the normalized distance d_bar_t (paper Eq. 30) of every episode, padded with its final value up to the
-horizon, then mean ± std per method, pooled over models. Trajectories: the red marker's path in the 800 x 800
-workspace (y grows downward, as in the environment), the blue reference marker and the shaded goal region.
+horizon, then the median and interquartile band per method, pooled over models (mean ± std ran far past the
+data on the skewed LLM-only runs). Where one method's band reaches past 1.5 the y axis stops there, and the
+figure's caption and the panel say which method runs past the top, and how far.
+Trajectories: the red marker's path in the 800 x 800 workspace (y grows downward, as in the environment), the
+blue reference marker and the shaded goal region.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -14,10 +18,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from nesyctl import metrics  # noqa: E402
 from nesyctl.experiments import aggregate  # noqa: E402
-from nesyctl.experiments.figures import TALL, WIDE, colour, label, save  # noqa: E402
+from nesyctl.experiments.figures import CAPTION_MARGIN, TALL, WIDE, colour, label, save  # noqa: E402
 from nesyctl.relations import MARGIN_PX, WORKSPACE_SIZE, goal_line  # noqa: E402
 
 SPREAD_ALPHA = 0.2
@@ -26,41 +31,99 @@ TRAJECTORIES_PER_METHOD = 3
 TRAJECTORY_RELATION = "right_of"  # the task of the paper's Table 1 and Fig. 5
 PANEL_SIZE = 3.6
 CURVE_FLOOR = -0.02  # a little below 0 so that a curve at the goal stays visible
+CURVE_QUANTILES = (25.0, 50.0, 75.0)  # the band is the interquartile range, the line the median
+# d_bar_t = 1 is the start distance; a band that reaches past 1.5 (half as far again from the goal as at the
+# start) would squash the other methods' curves to the axis, so the axis stops there and the caption says so
+CURVE_CLIP = 1.5
+CURVE_HEADROOM = 1.05
+CAPTION_FONT = "small"
 
 
-def _draw_curves(axis: plt.Axes, results: aggregate.Results, relation: str, horizon: int | None) -> None:
+@dataclass(frozen=True)
+class CurveBand:
+    """One method's padded d_bar_t curves on one relation: quartiles per step t = 0 .. T."""
+
+    method: str
+    episodes: int
+    lower: np.ndarray
+    median: np.ndarray
+    upper: np.ndarray
+
+
+def curve_bands(results: aggregate.Results, relation: str, horizon: int | None) -> list[CurveBand]:
+    """Median and interquartile band of every method's curves (episodes that ended keep their last value)."""
+    bands = []
     for method in results.methods:
         records = results.method_records(method, relation)
-        if not records:
+        curves = metrics.padded_curves(records, horizon)
+        if curves.shape[0] == 0:
             continue
-        mean, std = metrics.curve_mean_std(records, horizon)
-        steps = np.arange(mean.size)
-        axis.plot(steps, mean, color=colour(method), label=f"{label(method)} (n={len(records)})")
-        axis.fill_between(steps, np.clip(mean - std, 0, None), mean + std, color=colour(method),
-                          alpha=SPREAD_ALPHA)
-    axis.set(xlabel="step t", ylabel="normalized distance to goal", title=relation)
-    axis.set_ylim(bottom=CURVE_FLOOR)
-    axis.legend(fontsize="small")
+        lower, median, upper = np.percentile(curves, CURVE_QUANTILES, axis=0)
+        bands.append(CurveBand(method, curves.shape[0], lower, median, upper))
+    return bands
+
+
+def _draw_curves(axis: plt.Axes, bands: list[CurveBand], relation: str, clip: bool) -> list[str]:
+    """Draw the bands; with ``clip`` the y axis stops at CURVE_CLIP. Returns the methods that go past it."""
+    beyond = []
+    for band in bands:
+        steps = np.arange(band.median.size)
+        axis.plot(steps, band.median, color=colour(band.method),
+                  label=f"{label(band.method)} (n={band.episodes})")
+        axis.fill_between(steps, band.lower, band.upper, color=colour(band.method), alpha=SPREAD_ALPHA)
+        if clip and band.upper.max() > CURVE_CLIP:
+            beyond.append(f"{label(band.method)} (median up to {band.median.max():.2g}, "
+                          f"upper quartile up to {band.upper.max():.2g})")
+    top = CURVE_CLIP if clip else max([CURVE_HEADROOM, *(CURVE_HEADROOM * b.upper.max() for b in bands)])
+    axis.set(xlabel="step t", ylabel="normalized distance to goal", title=relation, ylim=(CURVE_FLOOR, top))
+    if bands:
+        axis.set_xlim(0, max(b.median.size for b in bands) - 1)
+    axis.xaxis.set_major_locator(MaxNLocator(integer=True))
+    if beyond:
+        axis.text(0.98, 0.97, "above the axis:\n" + "\n".join(beyond), transform=axis.transAxes, ha="right",
+                  va="top", fontsize="x-small", color="dimgray")
+    axis.legend(fontsize="small", loc="center right")
+    return beyond
+
+
+def _caption(figure: plt.Figure, clipped: bool) -> None:
+    text = ("Median (line) and interquartile band (25-75 %) of the normalized distance d_bar_t over episodes, "
+            "pooled over models; an episode that ended keeps its last value.")
+    if clipped:
+        text += (f"\nThe y axis stops at {CURVE_CLIP:g} (1 = the start distance): a method named in a panel "
+                 "moved further from the goal than that, and its curve runs past the top.")
+    figure.text(0.5, 0.0, text, ha="center", va="bottom", fontsize=CAPTION_FONT, wrap=True)
+
+
+def _needs_clip(bands: list[CurveBand]) -> bool:
+    return any(band.upper.max() > CURVE_CLIP for band in bands)
 
 
 def convergence(results: aggregate.Results, folder: Path, relation: str, horizon: int | None) -> Path:
-    """Fig. 5 for one relation: d_bar_t mean ± std per method."""
-    figure, axis = plt.subplots(figsize=(WIDE * 0.75, TALL))
-    _draw_curves(axis, results, relation, horizon)
-    return save(figure, folder / f"convergence_norm_{relation}.png")
+    """Fig. 5 for one relation: d_bar_t median and interquartile band per method."""
+    bands = curve_bands(results, relation, horizon)
+    figure, axis = plt.subplots(figsize=(WIDE * 0.75, TALL + 0.5))
+    clipped = bool(_draw_curves(axis, bands, relation, _needs_clip(bands)))
+    _caption(figure, clipped)
+    return save(figure, folder / f"convergence_norm_{relation}.png", bottom=CAPTION_MARGIN * (1 + clipped))
 
 
 def convergence_all(results: aggregate.Results, folder: Path, horizon: int | None) -> Path:
-    """Fig. S3: the four relations as 2 x 2 panels."""
+    """Fig. S3: the four relations as 2 x 2 panels, one y range for all (clipped where one method dwarfs)."""
     count = len(results.relations)
     columns = 2 if count > 1 else 1
     rows = (count + columns - 1) // columns
-    figure, axes = plt.subplots(rows, columns, figsize=(WIDE * 0.65 * columns, TALL * rows), squeeze=False)
-    for axis, relation in zip(axes.flat, results.relations, strict=False):
-        _draw_curves(axis, results, relation, horizon)
+    figure, axes = plt.subplots(rows, columns, figsize=(WIDE * 0.65 * columns, TALL * rows + 0.5),
+                                squeeze=False)
+    per_relation = [curve_bands(results, relation, horizon) for relation in results.relations]
+    clip = any(_needs_clip(bands) for bands in per_relation)
+    clipped = False
+    for axis, relation, bands in zip(axes.flat, results.relations, per_relation, strict=False):
+        clipped = bool(_draw_curves(axis, bands, relation, clip)) or clipped
     for axis in list(axes.flat)[count:]:
         axis.set_visible(False)
-    return save(figure, folder / "convergence_norm_all.png")
+    _caption(figure, clipped)
+    return save(figure, folder / "convergence_norm_all.png", bottom=CAPTION_MARGIN * (1 + clipped) / rows)
 
 
 def _goal_region(axis: plt.Axes, start_state: list[float], relation: str) -> None:

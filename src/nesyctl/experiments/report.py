@@ -13,6 +13,7 @@ from typing import Any
 
 from nesyctl.errors import ConfigError
 from nesyctl.experiments import aggregate, figures, figures_paths, tables
+from nesyctl.experiments.animations import Animation, episode_animations
 from nesyctl.experiments.grid import NO_MODEL, SweepConfig, cell_models
 from nesyctl.experiments.progress import format_duration
 from nesyctl.experiments.store import MANIFEST, REPORT_DIR, RESULTS, ResultStore
@@ -28,6 +29,7 @@ class ReportFiles:
     index: Path
     tables: dict[str, dict[str, Path]] = field(default_factory=dict)
     figures: list[Path] = field(default_factory=list)
+    animations: list[Animation] = field(default_factory=list)
 
 
 def write_report(directory: Path) -> ReportFiles:
@@ -55,6 +57,7 @@ def write_report(directory: Path) -> ReportFiles:
                       for relation in results.relations]
     files.figures += [figures_paths.convergence_all(results, folder, horizon),
                       figures_paths.trajectories(results, folder)]
+    files.animations = episode_animations(results, folder)
     files.index.write_text(_markdown(directory, manifest, results, table_list, files, store.errors()),
                            encoding="utf-8")
     return files
@@ -137,6 +140,12 @@ def _markdown(directory: Path, manifest: dict[str, Any], results: aggregate.Resu
               f"rate; {tables.NA} marks an undefined value (no success, or an AS of 0).", "",
               "## Figures", ""]
     lines += [f"![{path.stem}]({path.name})\n" for path in files.figures]
+    if files.animations:
+        lines += ["## Animated episodes", "",
+                  "Each method's first episode of the trajectory figure's task (the same start for every method), "
+                  "replayed in the environment from its stored row.", ""]
+        lines += [f"{animation.caption}:\n\n![{animation.path.stem}]({animation.path.name})\n"
+                  for animation in files.animations]
     problems = incomplete_cells(manifest, results)
     if problems or errors:
         lines += ["## Failed or incomplete cells", ""]

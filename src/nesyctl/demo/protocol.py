@@ -1,0 +1,84 @@
+"""What the page may ask for, checked before anything runs, and the one-line answers to a bad request.
+
+A request to ``POST /api/episodes`` is a JSON object::
+
+    {"instruction": "put the red marker under the blue one", "method": "llm+dl",
+     "model": "gemma3-270m-nesy", "seed": 7}
+
+``seed`` picks the start state exactly as ``env.reset(seed=seed)`` draws it (``GET /api/start?seed=7`` shows
+it first); ``model`` must be one the server lists (``GET /api/config``), so a page can never name a file or a
+server address. Anything else (unknown field or method, wrong type, an instruction longer than
+``MAX_INSTRUCTION_CHARS``, a body over ``MAX_BODY_BYTES``, malformed JSON) is refused with a 4xx status and
+``{"error": "<one line>"}``.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+MAX_INSTRUCTION_CHARS = 300  # the generator's longest instruction is under 150 characters
+MAX_BODY_BYTES = 16 * 1024  # a request is a few hundred bytes; the rest of a larger body is read and dropped
+MAX_SEED = 2**31 - 1
+METHOD_LABELS = {"llm+dl": "LLM+DL", "llm": "LLM-only", "dl": "DL-only"}  # the page's method picker
+EXAMPLE = '{"instruction": "put the red marker under the blue one", "method": "llm+dl", "seed": 0}'
+
+
+class RequestError(Exception):
+    """A request the page must not send: its HTTP status and one line that names the problem and the fix."""
+
+    def __init__(self, status: int, message: str) -> None:
+        super().__init__(message)
+        self.status, self.message = status, message
+
+
+class EpisodeRequest(BaseModel):
+    """One episode: the instruction, the method, the model (None: the server's default) and the start's seed."""
+
+    model_config = ConfigDict(extra="forbid", str_strip_whitespace=True, frozen=True)
+
+    instruction: str = Field(min_length=1, max_length=MAX_INSTRUCTION_CHARS)
+    method: Literal["llm+dl", "llm", "dl"] = "llm+dl"
+    model: str | None = Field(default=None, max_length=200)
+    seed: int = Field(default=0, ge=0, le=MAX_SEED)
+
+    @classmethod
+    def from_body(cls, body: bytes) -> EpisodeRequest:
+        """Parse and check a request body; raise :class:`RequestError` with one line when it is bad."""
+        try:
+            data = json.loads(body)
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            detail = error.msg if isinstance(error, json.JSONDecodeError) else "not UTF-8"
+            raise RequestError(400, f"malformed JSON in the request body ({detail}); send an object like "
+                                    f"{EXAMPLE}") from None
+        if not isinstance(data, dict):
+            raise RequestError(400, f"the request body must be a JSON object like {EXAMPLE}")
+        try:
+            return cls.model_validate(data)
+        except ValidationError as error:
+            raise RequestError(422, describe(error.errors()[0])) from None
+
+
+def describe(error: dict[str, Any]) -> str:
+    """One pydantic error as one line a person can act on."""
+    field = ".".join(str(part) for part in error.get("loc", ())) or "body"
+    kind, given = error.get("type", ""), error.get("input")
+    if kind == "missing":
+        return f"missing field {field!r}; send an object like {EXAMPLE}"
+    if kind == "extra_forbidden":
+        return f"unknown field {field!r}; the fields are {', '.join(EpisodeRequest.model_fields)}"
+    if field == "method":
+        return f"unknown method {_short(given)}; choose one of {', '.join(METHOD_LABELS)}"
+    if kind == "string_too_long" and isinstance(given, str):
+        return (f"{field} is {len(given):,} characters long; at most "
+                f"{error.get('ctx', {}).get('max_length')} are read")
+    if kind == "string_too_short":
+        return f"{field} is empty; type what the red marker should do, e.g. \"put red under blue\""
+    return f"{field}: {error.get('msg', 'invalid')} (got {_short(given)})"
+
+
+def _short(value: Any, limit: int = 40) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."

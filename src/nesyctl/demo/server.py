@@ -1,0 +1,254 @@
+"""The demo's web app (Starlette): the page, its small JSON API, and each episode as server-sent events.
+
+Routes:
+
+* ``GET /`` and ``/static/...``: the page (plain HTML, CSS and JavaScript shipped in the package; it fetches
+  nothing from anywhere else, and its Content-Security-Policy forbids it to);
+* ``GET /api/config``: the models and methods the pickers offer, T and delta_max;
+* ``GET /api/start[?seed=N]``: the start state ``env.reset(seed=N)`` draws (a random N without one), drawn
+  by the env, with the canonical instruction of the goal it was drawn for;
+* ``POST /api/episodes`` (JSON, see :mod:`nesyctl.demo.protocol`): the episode as a ``text/event-stream`` of
+  ``start``, then ``step`` per step, then ``end`` (or ``failure`` with one line: a server down, a model that
+  would not load). A closed page stops its episode. 503 "busy, try again" when every episode slot is taken;
+* ``GET /api/health``: episodes running, admitted, refused, finished, cancelled, failed, steps.
+
+Every error is ``{"error": "<one line>"}`` with a 4xx status (5xx only for a fault of nesyctl's own).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import secrets
+from collections.abc import AsyncIterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from sse_starlette import EventSourceResponse, ServerSentEvent
+from starlette.applications import Starlette
+from starlette.concurrency import run_in_threadpool
+from starlette.exceptions import HTTPException
+from starlette.middleware import Middleware
+from starlette.middleware.trustedhost import TrustedHostMiddleware
+from starlette.requests import Request
+from starlette.responses import FileResponse, JSONResponse, Response
+from starlette.routing import Mount, Route
+from starlette.staticfiles import StaticFiles
+
+from nesyctl.demo.episode import EpisodeSettings, LiveEpisode, start_preview
+from nesyctl.demo.protocol import (
+    MAX_BODY_BYTES,
+    MAX_INSTRUCTION_CHARS,
+    MAX_SEED,
+    METHOD_LABELS,
+    EpisodeRequest,
+    RequestError,
+)
+from nesyctl.demo.worker import Busy, ModelWorker, Ticket
+from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON
+from nesyctl.errors import ConfigError, NesyctlError
+from nesyctl.llm import DEFAULT_MODEL, get_backend, list_models
+from nesyctl.relations import CANONICAL_INSTRUCTIONS
+from nesyctl.symbolic import RelationReasoner
+
+STATIC = Path(__file__).parent / "static"
+LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
+DEFAULT_MAX_EPISODES = 8  # episodes admitted at once; each waits for the one model thread in turn
+PAGE_HEADERS = {
+    "Content-Security-Policy": "default-src 'self'; img-src 'self' data:; connect-src 'self'; "
+                               "base-uri 'none'; form-action 'none'; frame-ancestors 'none'",
+    "X-Content-Type-Options": "nosniff", "Cache-Control": "no-cache"}
+PING_S = 15  # a comment line this often keeps proxies from closing a quiet stream
+SEND_TIMEOUT_S = 30.0  # a page that stops reading for this long is treated as gone
+logger = logging.getLogger("nesyctl.demo")
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    """What ``nesyctl demo`` serves: the default model, the admission bound, and the env's delta_max and T."""
+
+    model: str = DEFAULT_MODEL
+    max_episodes: int = DEFAULT_MAX_EPISODES
+    delta_max: float = DEFAULT_DELTA_MAX
+    horizon: int = DEFAULT_HORIZON
+    host: str = "127.0.0.1"
+
+    def __post_init__(self) -> None:
+        if not self.model.strip():
+            raise ConfigError("--model is empty; name a model from `nesyctl models`, e.g. --model smollm2")
+        if self.max_episodes < 1:
+            raise ConfigError(f"--max-episodes must be at least 1, got {self.max_episodes}")
+        if self.horizon < 1:
+            raise ConfigError(f"--horizon must be at least 1 step, got {self.horizon}")
+
+
+def served_models(default: str) -> list[str]:
+    """The default first, then every in-process model that is installed here (``list_models``)."""
+    installed = [info.spec for info in list_models() if info.kind == "embedded" and info.available]
+    return [default, *(spec for spec in installed if spec != default)]
+
+
+class DemoService:
+    """The models, the worker and the episodes behind the routes."""
+
+    def __init__(self, config: DemoConfig) -> None:
+        self.config = config
+        self.models = served_models(config.model)
+        self.worker = ModelWorker(config.max_episodes)
+        self._readers: dict[str, RelationReasoner] = {}  # used on the worker thread only
+
+    def warm(self) -> None:
+        """Load the default model and the controller, and answer once: the first page's run is then warm."""
+        def first_decision() -> None:
+            episode = self._open(EpisodeRequest(instruction=CANONICAL_INSTRUCTIONS["below"]))
+            episode.begin()
+            episode.close()
+        self.worker.call_now(first_decision)
+
+    def _open(self, request: EpisodeRequest) -> LiveEpisode:
+        model = request.model or self.config.model
+        if model not in self._readers:
+            self._readers[model] = RelationReasoner(get_backend(model))
+        settings = EpisodeSettings(request.instruction, request.method, model, request.seed,
+                                   self.config.delta_max, self.config.horizon)
+        return LiveEpisode(settings, self._readers[model])
+
+    async def stream(self, request: EpisodeRequest, ticket: Ticket) -> AsyncIterator[ServerSentEvent]:
+        episode: LiveEpisode | None = None
+        try:
+            episode = await self.worker.call(self._open, request)
+            message = await self.worker.call(episode.begin)
+            yield _event("start", message)
+            while not episode.done:
+                message = await self.worker.call(episode.advance)
+                ticket.steps += 1
+                yield _event("step", message)
+            ticket.outcome = "finished"
+            yield _event("end", {"status": episode.status, "success": bool(episode.info.get("success")),
+                                 "steps": episode.steps, "optimal_steps": episode.info.get("optimal_steps")})
+        except NesyctlError as error:
+            ticket.outcome = "failed"
+            yield _event("failure", {"status": _one_line(str(error))})
+        except Exception as error:  # a fault of our own: the log gets the traceback, the page one line
+            logger.exception("episode failed")
+            ticket.outcome = "failed"
+            yield _event("failure", {"status": _one_line(f"internal error ({type(error).__name__}: {error}); "
+                                                         "the server log has the traceback")})
+        finally:
+            if episode is not None:
+                self.worker.call_later(episode.close)
+
+
+class _EpisodeStream(EventSourceResponse):
+    """The event stream that gives its episode slot back however it ends (finished, failed, page closed)."""
+
+    def __init__(self, events: AsyncIterator[ServerSentEvent], ticket: Ticket) -> None:
+        super().__init__(events, ping=PING_S, sep="\n", send_timeout=SEND_TIMEOUT_S,
+                         headers={"Cache-Control": "no-store", "X-Accel-Buffering": "no"})
+        self.ticket = ticket
+
+    async def __call__(self, scope, receive, send) -> None:
+        try:
+            await super().__call__(scope, receive, send)
+        finally:
+            self.ticket.release()
+
+
+def create_app(service: DemoService) -> Starlette:
+    """The Starlette app over a :class:`DemoService` (``nesyctl demo`` serves it with uvicorn)."""
+
+    async def index(request: Request) -> Response:
+        return FileResponse(STATIC / "index.html", headers=PAGE_HEADERS)
+
+    async def config(request: Request) -> Response:
+        methods = [{"id": method, "label": text} for method, text in METHOD_LABELS.items()]
+        return JSONResponse({"models": service.models, "default_model": service.config.model, "methods": methods,
+                             "horizon": service.config.horizon, "delta_max": service.config.delta_max,
+                             "max_instruction_chars": MAX_INSTRUCTION_CHARS})
+
+    async def start(request: Request) -> Response:
+        seed = _seed(request.query_params.get("seed"))
+        message = await run_in_threadpool(start_preview, seed, service.config.delta_max, service.config.horizon)
+        return JSONResponse(message)
+
+    async def episodes(request: Request) -> Response:
+        if request.headers.get("content-type", "").split(";")[0].strip() != "application/json":
+            raise RequestError(415, "send the episode as JSON with Content-Type: application/json")
+        episode = EpisodeRequest.from_body(await _read_body(request))
+        if episode.model is not None and episode.model not in service.models:
+            raise RequestError(422, f"model {episode.model!r} is not served here; choose one of "
+                                    f"{', '.join(service.models)}")
+        try:
+            ticket = service.worker.admit()
+        except Busy as busy:
+            return JSONResponse({"error": str(busy)}, status_code=503, headers={"Retry-After": "2"})
+        return _EpisodeStream(service.stream(episode, ticket), ticket)
+
+    async def health(request: Request) -> Response:
+        return JSONResponse({"model": service.config.model, **service.worker.snapshot()})
+
+    routes = [Route("/", index), Route("/api/config", config), Route("/api/start", start),
+              Route("/api/episodes", episodes, methods=["POST"]), Route("/api/health", health),
+              Mount("/static", StaticFiles(directory=STATIC), name="static")]
+    middleware = []
+    if service.config.host in LOOPBACK_HOSTS:  # a page elsewhere cannot reach a loopback demo by a renamed host
+        middleware.append(Middleware(TrustedHostMiddleware, allowed_hosts=list(LOOPBACK_HOSTS)))
+    handlers = {RequestError: _request_error, HTTPException: _http_error, Exception: _server_error}
+
+    @contextlib.asynccontextmanager
+    async def lifespan(app: Starlette) -> AsyncIterator[None]:
+        yield
+        service.worker.shutdown()
+
+    return Starlette(routes=routes, middleware=middleware, exception_handlers=handlers, lifespan=lifespan)
+
+
+def _event(name: str, data: dict[str, Any]) -> ServerSentEvent:
+    return ServerSentEvent(data=json.dumps(data), event=name)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _seed(text: str | None) -> int:
+    if text is None:
+        return secrets.randbelow(MAX_SEED + 1)
+    if not text.isdigit() or int(text) > MAX_SEED:
+        raise RequestError(422, f"seed must be a whole number from 0 to {MAX_SEED}, got {text[:20]!r}")
+    return int(text)
+
+
+async def _read_body(request: Request) -> bytes:
+    """The body, read to its end (so the answer reaches the client), keeping at most MAX_BODY_BYTES."""
+    kept, size = bytearray(), 0
+    async for chunk in request.stream():
+        size += len(chunk)
+        if size <= MAX_BODY_BYTES:
+            kept += chunk
+    if size > MAX_BODY_BYTES:
+        raise RequestError(413, f"the request body is {size:,} bytes; at most {MAX_BODY_BYTES:,} are read "
+                                f"(an instruction has at most {MAX_INSTRUCTION_CHARS} characters)")
+    return bytes(kept)
+
+
+async def _request_error(request: Request, error: Exception) -> Response:
+    assert isinstance(error, RequestError)
+    return JSONResponse({"error": error.message}, status_code=error.status)
+
+
+async def _http_error(request: Request, error: Exception) -> Response:
+    assert isinstance(error, HTTPException)
+    path = request.url.path
+    messages = {404: f"nothing at {path}; the page is at /",
+                405: f"{request.method} is not allowed on {path}; see docs/demo.md for the API"}
+    return JSONResponse({"error": messages.get(error.status_code, _one_line(str(error.detail)))},
+                        status_code=error.status_code, headers=getattr(error, "headers", None))
+
+
+async def _server_error(request: Request, error: Exception) -> Response:
+    logger.exception("request failed", exc_info=error)
+    return JSONResponse({"error": f"internal error ({type(error).__name__}); the server log has the traceback"},
+                        status_code=500)
