@@ -93,3 +93,18 @@ def llama_server(smollm2_path: Path, tmp_path_factory: pytest.TempPathFactory) -
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()
+
+
+DEMO_MAX_EPISODES = 4  # the browser test runs four pages at once; the API test goes past the bound
+
+
+@pytest.fixture(scope="session")
+def demo_server(tmp_path_factory: pytest.TempPathFactory):
+    """A real ``nesyctl demo`` subprocess on a free loopback port (default model, at most 4 episodes)."""
+    from demo_process import start_demo
+
+    demo = start_demo(tmp_path_factory.mktemp("demo") / "demo.log", "--max-episodes", str(DEMO_MAX_EPISODES))
+    try:
+        yield demo
+    finally:
+        demo.stop()

@@ -40,7 +40,8 @@ def episode_animations(results: aggregate.Results, folder: Path) -> list[Animati
         path.write_bytes(gif_bytes(episode_frames(record)))
         outcome = outcome_line(bool(record["success"]), int(record["steps"]), record.get("optimal_steps"),
                                bool(record.get("feasible", True)))
-        caption = (f"{label(method)} ({models[0]}), {relation}, episode #{record.get('episode', 0)} "
+        model = "" if models[0] == aggregate.NO_MODEL else f" ({models[0]})"
+        caption = (f"{label(method)}{model}, {relation}, episode #{record.get('episode', 0)} "
                    f"(seed {record.get('seed')}): {outcome}")
         animations.append(Animation(path, caption))
     return animations

@@ -37,6 +37,7 @@ CURVE_QUANTILES = (25.0, 50.0, 75.0)  # the band is the interquartile range, the
 CURVE_CLIP = 1.5
 CURVE_HEADROOM = 1.05
 CAPTION_FONT = "small"
+LINESTYLES = {"dl": "--"}  # DL-only is the oracle that LLM+DL often matches exactly: dashed, so both show
 
 
 @dataclass(frozen=True)
@@ -68,19 +69,19 @@ def _draw_curves(axis: plt.Axes, bands: list[CurveBand], relation: str, clip: bo
     beyond = []
     for band in bands:
         steps = np.arange(band.median.size)
-        axis.plot(steps, band.median, color=colour(band.method),
-                  label=f"{label(band.method)} (n={band.episodes})")
         axis.fill_between(steps, band.lower, band.upper, color=colour(band.method), alpha=SPREAD_ALPHA)
+        axis.plot(steps, band.median, color=colour(band.method), linestyle=LINESTYLES.get(band.method, "-"),
+                  label=f"{label(band.method)} (n={band.episodes})", zorder=4 if band.method in LINESTYLES else 3)
         if clip and band.upper.max() > CURVE_CLIP:
-            beyond.append(f"{label(band.method)} (median up to {band.median.max():.2g}, "
-                          f"upper quartile up to {band.upper.max():.2g})")
+            median = f"median up to {band.median.max():.1f}, " if band.median.max() > CURVE_CLIP else ""
+            beyond.append(f"{label(band.method)}: {median}upper quartile up to {band.upper.max():.1f}")
     top = CURVE_CLIP if clip else max([CURVE_HEADROOM, *(CURVE_HEADROOM * b.upper.max() for b in bands)])
     axis.set(xlabel="step t", ylabel="normalized distance to goal", title=relation, ylim=(CURVE_FLOOR, top))
     if bands:
         axis.set_xlim(0, max(b.median.size for b in bands) - 1)
     axis.xaxis.set_major_locator(MaxNLocator(integer=True))
     if beyond:
-        axis.text(0.98, 0.97, "above the axis:\n" + "\n".join(beyond), transform=axis.transAxes, ha="right",
+        axis.text(0.98, 0.97, "clipped at the top:\n" + "\n".join(beyond), transform=axis.transAxes, ha="right",
                   va="top", fontsize="x-small", color="dimgray")
     axis.legend(fontsize="small", loc="center right")
     return beyond
@@ -90,8 +91,8 @@ def _caption(figure: plt.Figure, clipped: bool) -> None:
     text = ("Median (line) and interquartile band (25-75 %) of the normalized distance d_bar_t over episodes, "
             "pooled over models; an episode that ended keeps its last value.")
     if clipped:
-        text += (f"\nThe y axis stops at {CURVE_CLIP:g} (1 = the start distance): a method named in a panel "
-                 "moved further from the goal than that, and its curve runs past the top.")
+        text += (f"\nThe y axis stops at {CURVE_CLIP:g} (1 = the start distance) so that the other curves stay "
+                 "readable; a panel names each method whose band runs past the top, and how far.")
     figure.text(0.5, 0.0, text, ha="center", va="bottom", fontsize=CAPTION_FONT, wrap=True)
 
 

@@ -105,10 +105,12 @@ async function errorLine(response) {
   return `the server answered ${response.status} ${response.statusText}`;
 }
 
-async function newStart() {
+// A start state from the server: the seed in the page's address (?seed=N) the first time, a random one after.
+async function newStart(seed) {
   if (page.running) page.running.abort();
   clearEpisode();
-  const response = await fetch("/api/start");
+  const query = seed == null ? "" : `?seed=${encodeURIComponent(seed)}`;
+  const response = await fetch(`/api/start${query}`);
   if (!response.ok) return setStatus(await errorLine(response), "error");
   const start = await response.json();
   page.seed = start.seed;
@@ -201,7 +203,7 @@ function fill(select, options, chosen) {
 async function init() {
   $("run").disabled = true; // until the first start state has arrived
   $("run-form").addEventListener("submit", run);
-  $("new-start").addEventListener("click", newStart);
+  $("new-start").addEventListener("click", () => newStart());
   drawCurve();
   const response = await fetch("/api/config");
   if (!response.ok) return setStatus(await errorLine(response), "error");
@@ -210,7 +212,7 @@ async function init() {
   fill($("method"), page.config.methods, "llm+dl");
   $("instruction").maxLength = page.config.max_instruction_chars;
   drawCurve();
-  await newStart();
+  await newStart(new URLSearchParams(location.search).get("seed"));
   $("run").disabled = false;
 }
 
