@@ -158,3 +158,18 @@ def test_latex_escapes_underscores(report):
     folder, _ = report
     tex = (folder / "report" / "table1_main_results.tex").read_text()
     assert r"right\_of" in tex and r"\begin{tabular}" in tex
+
+
+def test_the_report_animates_one_episode_per_method(report):
+    from PIL import Image
+
+    folder, files = report
+    assert {a.path.name for a in files.animations} == {"episode_dl.gif", "episode_llm.gif", "episode_llm_dl.gif"}
+    rows = [json.loads(line) for line in (folder / "results.jsonl").read_text().splitlines()]
+    text = files.index.read_text()
+    for animation in files.animations:
+        method = {"episode_dl.gif": "dl", "episode_llm.gif": "llm", "episode_llm_dl.gif": "llm+dl"}[animation.path.name]
+        first = next(r for r in rows if r["method"] == method and r["relation"] == "right_of" and r["episode"] == 0
+                     and r["model"] in ("-", MODELS[0]))
+        assert Image.open(animation.path).n_frames == first["steps"] + 1
+        assert f"({animation.path.name})" in text and animation.caption in text
