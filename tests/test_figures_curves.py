@@ -39,7 +39,8 @@ def test_one_wild_method_clips_the_axis_and_is_named():
     figure, axis = plt.subplots()
     beyond = _draw_curves(axis, curve_bands(results, "below", horizon=20), "below", clip=True)
     assert axis.get_ylim()[1] == CURVE_CLIP
-    assert len(beyond) == 1 and beyond[0].startswith("LLM-only") and "median up to 15.5, upper quartile up to 32.5" in beyond[0]
+    # t = 1 holds 0.9, 1, 30, 40: median 15.5, upper quartile 32.5 (linear interpolation)
+    assert beyond == ["LLM-only: median up to 15.5, upper quartile up to 32.5"]
     ticks = axis.get_xticks()
     assert np.all(ticks == np.round(ticks)) and axis.get_xlim() == (0, 20)
     plt.close(figure)
