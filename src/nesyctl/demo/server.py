@@ -54,7 +54,7 @@ from nesyctl.relations import CANONICAL_INSTRUCTIONS
 from nesyctl.symbolic import RelationReasoner
 
 STATIC = Path(__file__).parent / "static"
-LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
+LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1", "[::1]")  # [::1] is how a Host header names ::1
 DEFAULT_MAX_EPISODES = 8  # episodes admitted at once; each waits for the one model thread in turn
 PAGE_HEADERS = {
     "Content-Security-Policy": "default-src 'self'; img-src 'self' data:; connect-src 'self'; "
