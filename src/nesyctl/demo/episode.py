@@ -134,10 +134,14 @@ class LiveEpisode:
         action = self.policy.act(self.observation)
         self.observation, _, terminated, truncated, self.info = self.env.step(action)
         self.steps += 1
-        decision = (_decision(self.recorder.last) if self.recorder is not None and self.recorder.last is not None
-                    else {"relation": self.policy.stats.relations[-1], "source": "the goal read at the start"})
-        if self.recorder is not None and self.recorder.last is not None and self.recorder.last.attempts == 0:
-            decision["source"] = "a repeated query, answered from memory"
+        last = self.recorder.last if self.recorder is not None else None
+        if last is None:  # DL-only acts on its oracle label; nothing was asked at this step
+            source = "the goal read at the start" if self.settings.method == "dl" else "the last decision, kept"
+            decision = {"relation": self.policy.stats.relations[-1], "source": source}
+        else:
+            decision = _decision(last)
+            if last.attempts == 0:
+                decision["source"] = "a repeated query, answered from memory"
         if terminated or truncated:
             self._finish(success=bool(terminated))
         else:

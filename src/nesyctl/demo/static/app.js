@@ -44,8 +44,8 @@ function showObjects(objects) {
 function addDecision(step, decision, distance) {
   const row = document.createElement("tr");
   cell(row, String(step));
-  const text = decision.raw || (decision.relation ? `${decision.relation} (${decision.source || ""})` : "");
-  cell(row, decision.source && decision.raw ? `${text} (${decision.source})` : text, "json");
+  const answer = decision.raw || decision.relation || "";
+  cell(row, decision.source ? `${answer} (${decision.source})` : answer, "json");
   cell(row, decision.confidence == null ? "-" : decision.confidence.toFixed(3));
   cell(row, decision.latency_ms == null ? "-" : decision.latency_ms.toFixed(0));
   cell(row, distance == null ? "-" : distance.toFixed(3));
@@ -127,7 +127,7 @@ function onEvent(name, message) {
     const goal = message.goal;
     showObjects(message.objects);
     if (message.frame) showFrame(message.frame, `start #${message.seed}; shaded: the goal the model read, ${goal.relation}`);
-    addDecision(0, goal, message.normalized_distance);
+    addDecision(0, { ...goal, source: "the goal, read on the start state" }, message.normalized_distance);
     if (message.normalized_distance != null) page.curve.push(message.normalized_distance);
   } else if (name === "step") {
     showObjects(message.objects);
