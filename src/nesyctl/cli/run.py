@@ -30,7 +30,8 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--checkpoint", default=None, help="controller checkpoint (default: the shipped one)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--gif", type=Path, default=None, metavar="OUT.gif",
-                        help="write the first episode (the first relation's, with several) as an animated GIF")
+                        help="write an animated GIF of the run's first episode (with several episodes or relations, "
+                             "only the first relation's first episode is drawn)")
     parser.set_defaults(func=run)
 
 
