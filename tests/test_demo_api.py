@@ -37,7 +37,7 @@ UNDER = "put the red marker under the blue one"
 LONG_SEED, LONG_INSTRUCTION = 25, "move the red marker above the blue one"  # a start 8 steps from its goal
 
 
-def test_the_page_is_small_and_loads_nothing_from_elsewhere(demo_server):
+def test_the_page_is_small_and_loads_nothing_from_elsewhere(demo_server, capsys):
     status, headers, html = request(demo_server, "GET", "/")
     assert status == 200 and b'role="status"' in html and b'<label for="instruction">Instruction</label>' in html
     assert "default-src 'self'" in headers["content-security-policy"]
@@ -50,7 +50,8 @@ def test_the_page_is_small_and_loads_nothing_from_elsewhere(demo_server):
         # no address outside this server, other than the SVG namespace name (an identifier, never fetched)
         assert not re.findall(r"https?://(?!www\.w3\.org/2000/svg)", text), asset
     assert not re.findall(rb"(?:src|href)=\"(?:https?:)?//", html)
-    print(f"page size: {sum(sizes.values()) / 1024:.1f} KB {sizes}")
+    with capsys.disabled():
+        print(f"\n[demo] page size {sum(sizes.values()) / 1024:.1f} KB {sizes}")
 
 
 def test_an_episode_streams_what_the_env_computes(demo_server):
