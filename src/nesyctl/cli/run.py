@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from nesyctl.cli import checks, output
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON, PRESETS
@@ -38,6 +39,9 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--model-option", type=checks.model_option, action="append", metavar="KEY=VALUE",
                         help="a model option, e.g. n_ctx=8192 or timeout_s=120 (repeatable; see `nesyctl models`)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--gif", type=Path, default=None, metavar="OUT.gif",
+                        help="write an animated GIF of the run's first episode (with several episodes or relations, "
+                             "only the first relation's first episode is drawn)")
     parser.set_defaults(func=run)
 
 
@@ -52,6 +56,10 @@ def run(args: argparse.Namespace) -> int:
         checks.instruction_text(args.instruction, "--instruction")
     if not 0 < args.delta_max <= WORKSPACE_SIZE:
         raise ConfigError(f"--delta-max must be in (0, {WORKSPACE_SIZE:g}] px, got {args.delta_max:g}")
+    if args.gif is not None:
+        if args.gif.suffix.lower() != ".gif":
+            raise ConfigError(f"--gif {args.gif} must end in .gif, e.g. --gif episode.gif")
+        checks.writable_file(args.gif, "--gif")
     if args.env == "scene":
         from nesyctl.cli import run_scenes
 
@@ -73,6 +81,8 @@ def run(args: argparse.Namespace) -> int:
             done = summarize([r for r in records if r["relation"] == relation])
             print(f"{relation:9s} success {done['success_rate']:.3f}  avg steps {_fmt(done['avg_steps'])}  "
                   f"optimal {done['mean_optimal_steps']:.2f}", file=sys.stderr, flush=True)
+    if args.gif is not None:
+        _write_gif(args.gif, records[0])
     summary = {"method": args.method, "model": policy.model_spec, "task": args.task, "preset": args.preset,
                "episodes": len(records), "delta_max": args.delta_max, "horizon": args.horizon,
                "replan": args.replan, "seed": args.seed, **summarize(records)}
@@ -83,6 +93,15 @@ def run(args: argparse.Namespace) -> int:
         for key, value in summary.items():
             print(f"{key:24s} {value}")
     return 0
+
+
+def _write_gif(path: Path, record: dict) -> None:
+    from nesyctl.animation import episode_frames, gif_bytes
+
+    frames = episode_frames(record)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(gif_bytes(frames))
+    print(f"wrote {path} ({len(frames)} frames: {record['relation']}, seed {record['seed']})", file=sys.stderr)
 
 
 def _fmt(value) -> str:
