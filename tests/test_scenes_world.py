@@ -121,11 +121,16 @@ def test_family_tasks_are_feasible_and_sequences_use_different_movers():
 
 
 def test_description_programs_round_trip_and_refuse_bad_text():
-    text = "move yellow moon - shift_left then move any star - below yellow moon - end"
+    text = "move yellow moon - shift left then move any star - below yellow moon - end"
     assert parse_text(text, 3).text() == text
-    assert slots(["move", "yellow", "moon", "-"], 3) == RELATIONS
+    assert parse_text("move red star - in top left end", 3).steps[0].target == "top_left"
+    assert slots(["move", "yellow", "moon", "-"], 3) == ("above", "away", "below", "in", "left", "next", "right",
+                                                         "shift")
+    assert slots(["move", "yellow", "moon", "-", "above"], 3) == ("left", "right", "red", "blue", "green", "yellow",
+                                                            "any", "other")  # "above left of" or a target
     assert slots(["move", "any", "cube", "nearest"], 3)[0] == "red"
-    for bad in ("move yellow moon - end", "move pink moon - shift_left end", "none end", "move"):
+    for bad in ("move yellow moon - end", "move pink moon - shift left end", "none end", "move",
+                "move red star - right red star - end"):
         with pytest.raises(ParseSyntaxError):
             parse_text(bad, 3)
 
@@ -137,14 +142,14 @@ def test_grounding_follows_the_naming_convention():
     def program_of(text):
         return ground(parse_text(text, 3), scene)
 
-    assert program_of("move blue cube - next_to red star - end")[0].steps[0].move == "blue_cube"  # "the blue block"
-    program, reason = program_of("move blue any - next_to red star - end")  # "the blue one": two blue objects
+    assert program_of("move blue cube - next to red star - end")[0].steps[0].move == "blue_cube"  # "the blue block"
+    program, reason = program_of("move blue any - next to red star - end")  # "the blue one": two blue objects
     assert program is None and "ambiguous" in reason
-    program, reason = program_of("move other other - next_to red star - end")  # "the pink cylinder"
+    program, reason = program_of("move other other - next to red star - end")  # "the pink cylinder"
     assert program is None and reason.startswith("no ")
     assert program_of("move any star bottom above any cube - end")[0].steps[0].move == "green_star"
     assert program_of("move any any top in center end")[0].steps[0].move == "blue_moon"
-    assert program_of("move any star nearest blue cube left_of blue moon - end")[0].steps[0].move == "red_star"
+    assert program_of("move any star nearest blue cube left of blue moon - end")[0].steps[0].move == "red_star"
     assert program_of("none")[0] is None
 
 

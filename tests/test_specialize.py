@@ -50,7 +50,8 @@ def test_training_examples_are_seeded_bank_items_in_the_specialized_prompt():
     for example in first:
         assert example.prompt.startswith("Instruction: ") and example.prompt.endswith(RELATION_ANSWER_PREFIX)
         assert example.answer == example.relation + '"}'
-        assert example.prompt.split("\n")[0].removeprefix("Instruction: ").lower() not in held_out
+        quoted = example.prompt.split("\n")[0].removeprefix("Instruction: ")
+        assert json.loads(quoted).lower() not in held_out  # the instruction, quoted as data
 
 
 def test_bad_config_is_one_clear_error():

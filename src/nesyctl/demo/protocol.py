@@ -41,6 +41,7 @@ class EpisodeRequest(BaseModel):
 
     instruction: str = Field(min_length=1, max_length=MAX_INSTRUCTION_CHARS)
     method: Literal["llm+dl", "llm", "dl"] = "llm+dl"
+    world: Literal["relation", "scene"] = "relation"  # the paper's two markers, or a scene of 2-8 objects
     model: str | None = Field(default=None, max_length=200)
     seed: int = Field(default=0, ge=0, le=MAX_SEED)
 
@@ -71,6 +72,8 @@ def describe(error: dict[str, Any]) -> str:
         return f"unknown field {field!r}; the fields are {', '.join(EpisodeRequest.model_fields)}"
     if field == "method":
         return f"unknown method {_short(given)}; choose one of {', '.join(METHOD_LABELS)}"
+    if field == "world":
+        return f"unknown world {_short(given)}; choose relation (two markers) or scene"
     if kind == "string_too_long" and isinstance(given, str):
         return (f"{field} is {len(given):,} characters long; at most "
                 f"{error.get('ctx', {}).get('max_length')} are read")

@@ -46,11 +46,13 @@ from nesyctl.demo.protocol import (
     EpisodeRequest,
     RequestError,
 )
+from nesyctl.demo.scene_episode import LiveSceneEpisode, scene_start_preview
 from nesyctl.demo.worker import Busy, ModelWorker, Ticket
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON
 from nesyctl.errors import ConfigError, NesyctlError
-from nesyctl.llm import DEFAULT_MODEL, get_backend, list_models
+from nesyctl.llm import DEFAULT_MODEL, get_backend, get_task_backend, list_models
 from nesyctl.relations import CANONICAL_INSTRUCTIONS
+from nesyctl.scenes.reasoner import ProgramReasoner
 from nesyctl.symbolic import RelationReasoner
 
 STATIC = Path(__file__).parent / "static"
@@ -97,7 +99,7 @@ class DemoService:
         self.config = config
         self.models = served_models(config.model)
         self.worker = ModelWorker(config.max_episodes)
-        self._readers: dict[str, RelationReasoner] = {}  # used on the worker thread only
+        self._readers: dict[tuple[str, str], Any] = {}  # (world, model) -> reasoner; the worker thread's only
 
     def warm(self) -> None:
         """Load the default model and the controller, and answer once: the first page's run is then warm."""
@@ -107,13 +109,17 @@ class DemoService:
             episode.close()
         self.worker.call_now(first_decision)
 
-    def _open(self, request: EpisodeRequest) -> LiveEpisode:
+    def _open(self, request: EpisodeRequest) -> LiveEpisode | LiveSceneEpisode:
         model = request.model or self.config.model
-        if model not in self._readers:
-            self._readers[model] = RelationReasoner(get_backend(model))
+        key = (request.world, model)
+        if key not in self._readers:
+            self._readers[key] = (ProgramReasoner(get_task_backend(model, "program")) if request.world == "scene"
+                                  else RelationReasoner(get_backend(model)))
         settings = EpisodeSettings(request.instruction, request.method, model, request.seed,
                                    self.config.delta_max, self.config.horizon)
-        return LiveEpisode(settings, self._readers[model])
+        if request.world == "scene":
+            return LiveSceneEpisode(settings, self._readers[key])
+        return LiveEpisode(settings, self._readers[key])
 
     async def stream(self, request: EpisodeRequest, ticket: Ticket) -> AsyncIterator[ServerSentEvent]:
         episode: LiveEpisode | None = None
@@ -170,7 +176,14 @@ def create_app(service: DemoService) -> Starlette:
 
     async def start(request: Request) -> Response:
         seed = _seed(request.query_params.get("seed"))
-        message = await run_in_threadpool(start_preview, seed, service.config.delta_max, service.config.horizon)
+        world = request.query_params.get("world", "relation")
+        if world not in ("relation", "scene"):
+            raise RequestError(422, f"unknown world {world[:40]!r}; choose relation (two markers) or scene")
+        if world == "scene":
+            message = await run_in_threadpool(scene_start_preview, seed, service.config.delta_max)
+        else:
+            message = await run_in_threadpool(start_preview, seed, service.config.delta_max,
+                                              service.config.horizon)
         return JSONResponse(message)
 
     async def episodes(request: Request) -> Response:

@@ -186,10 +186,27 @@ def _unknown(draw: Draw, _relation: str) -> str:
     return draw.pick(vocab.OTHER_OBJECT_CARRIERS).format(verb=verb, colour=colour, noun=noun, dest=dest)
 
 
+def _other_object(draw: Draw, relation: str) -> str:
+    """An instruction about an object the workspace lacks (label none): half from the other_object carriers,
+    half a minimal pair, a well-formed instruction with the red (or the blue) marker's colour replaced."""
+    if draw.chance(0.5):
+        return adversarial.other_object(draw, relation)
+    builder = draw.rng.choice((_template, _lexical, _multi_clause, _inverted))
+    text = builder(draw, draw.rng.choice(RELATIONS))
+    pool = draw.rng.choice((vocab.RED_WORDS, vocab.BLUE_WORDS))
+    colours = sorted(set(pool.shared + pool.held_out), key=len, reverse=True)  # "royal blue" before "blue"
+    found = next((word for word in colours if re.search(rf"\b{re.escape(word)}\b", text)), None)
+    if found is None:
+        return adversarial.other_object(draw, relation)
+    other = draw.pick(adversarial.adv.OTHER_COLOURS)
+    return re.sub(rf"\b{re.escape(found)}\b", other, text)
+
+
 _BUILDERS = {
     "canonical": _canonical, "template": _template, "lexical": _lexical, "inverted": _inverted,
     "noisy": noise.noisy_instruction, "multi_clause": _multi_clause, "unknown": _unknown,
     **adversarial.BUILDERS,
+    "other_object": _other_object,
 }
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Iterator, Sequence
@@ -184,14 +185,55 @@ def longest_common_prefix(first: Sequence[Any], second: Sequence[Any]) -> int:
 
 
 def file_sha256(path: str | Path) -> str:
-    """The sha256 of a file, computed once per process for a given (path, mtime, size)."""
+    """The sha256 of a file, computed once for a given (path, inode, size, mtime): in this process, and across
+    processes through a small on-disk record (a 238 MB model takes a few hundred ms to hash; a command that
+    starts cold should not pay that every time). Any change to the file changes its mtime, hence the key."""
     resolved = Path(path).resolve()
     stat = resolved.stat()
     key = (str(resolved), stat.st_mtime_ns, stat.st_size)
     if key not in _DIGEST_CACHE:
-        digest = hashlib.sha256()
-        with resolved.open("rb") as handle:
-            for block in iter(lambda: handle.read(_HASH_BLOCK_BYTES), b""):
-                digest.update(block)
-        _DIGEST_CACHE[key] = digest.hexdigest()
+        record = _digest_record(resolved, stat)
+        cached = _read_record(record)
+        if cached is None:
+            digest = hashlib.sha256()
+            with resolved.open("rb") as handle:
+                for block in iter(lambda: handle.read(_HASH_BLOCK_BYTES), b""):
+                    digest.update(block)
+            cached = digest.hexdigest()
+            _write_record(record, cached)
+        _DIGEST_CACHE[key] = cached
     return _DIGEST_CACHE[key]
+
+
+_LARGE_FILE_BYTES = 8 << 20  # smaller files are hashed each time: faster than a cache lookup is worth
+
+
+def _digest_record(path: Path, stat: os.stat_result) -> Path | None:
+    if stat.st_size < _LARGE_FILE_BYTES:
+        return None
+    from nesyctl.paths import cache_dir
+
+    name = hashlib.sha256(f"{path}|{stat.st_ino}|{stat.st_size}|{stat.st_mtime_ns}".encode()).hexdigest()[:32]
+    try:
+        return cache_dir("digests") / name
+    except OSError:
+        return None
+
+
+def _read_record(record: Path | None) -> str | None:
+    try:
+        text = record.read_text().strip() if record is not None else ""
+    except OSError:
+        return None
+    return text if len(text) == 64 and all(ch in "0123456789abcdef" for ch in text) else None
+
+
+def _write_record(record: Path | None, digest: str) -> None:
+    if record is None:
+        return
+    try:
+        temporary = record.with_suffix(f".{os.getpid()}.tmp")
+        temporary.write_text(digest)
+        os.replace(temporary, record)
+    except OSError:
+        pass  # a cache that cannot be written only costs time

@@ -48,7 +48,7 @@ GEMMA3_270M_NESY = EmbeddedModel(
     task_adapters=(("program", "gemma3-270m-nesy-program.gguf"),))
 EMBEDDED_MODELS = {model.name: model for model in (GEMMA3_270M_NESY, SMOLLM2, GEMMA3_270M)}
 ADAPTER_DIR = Path(__file__).parent / "adapters"
-ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "897e9fe6583ff00f2e3af2c5cf641734f380b6d4426e10bf3c63f31b5116b53a"}
+ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "45326e34e1b7326995368b343267a9ac02e3ad8cfa6fc7d00defcb7bbbcfd767"}
 
 SMOLLM2_FILE = "SmolLM2-135M-Instruct.Q4_1.gguf"
 SMOLLM2_SHA256 = "b179c9523d0e6a0f98a330c7562b682750a6f8c8c15e5bc70ea373728110db53"

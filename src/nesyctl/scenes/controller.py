@@ -3,7 +3,11 @@
 One network for all 19 relations, the paper's MLP (Eq. 14-16, :class:`nesyctl.controller.DeltaController`)
 with a richer task encoding::
 
-    u = [p / C, a / C, (a - p) / C, (a - p) / |a - p|, |a - p| / C, one_hot(relation)]      (B, 28)
+    u = [p / C, a / C, (a - p) / C, (a - p) / |a - p|, |a - p| / C, sign(p - a), one_hot(relation)]   (B, 30)
+
+The unit vector and distance serve the disc relations (next_to, in); sign(p - a) (+1 at 0) the side of the
+anchor the object is on, where away_from's best move flips (its nearest far point is the far corner of the
+square of reach on that side).
 
 p is the moved object's centre, a the step's anchor (target object, region centre, or where a shift began).
 It is trained as the paper's controller is (Eq. 24, Adam), on synthetic geometry: the target is the per-axis
@@ -65,7 +69,7 @@ class SceneControllerConfig:
 
     @property
     def input_dim(self) -> int:
-        return 9 + len(RELATIONS)
+        return 11 + len(RELATIONS)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -73,14 +77,15 @@ class SceneControllerConfig:
 
 def encode(movers: np.ndarray, anchors: np.ndarray, relation_index: np.ndarray,
            config: SceneControllerConfig) -> np.ndarray:
-    """(B, 2), (B, 2), (B,) -> (B, 28) float32 (module docstring)."""
+    """(B, 2), (B, 2), (B,) -> (B, 30) float32 (module docstring)."""
     p = np.asarray(movers, dtype=np.float64).reshape(-1, 2) / config.workspace_size
     a = np.asarray(anchors, dtype=np.float64).reshape(-1, 2) / config.workspace_size
     offset = a - p
     length = np.linalg.norm(offset, axis=1, keepdims=True)
     direction = offset / np.maximum(length, 1e-6)  # the disc relations' radial direction
     task = np.eye(len(RELATIONS))[np.asarray(relation_index, dtype=int)]
-    return np.concatenate([p, a, offset, direction, length, task], axis=1).astype(np.float32)
+    side = np.where(p >= a, 1.0, -1.0)
+    return np.concatenate([p, a, offset, direction, length, side, task], axis=1).astype(np.float32)
 
 
 class SceneController:

@@ -154,6 +154,11 @@ class PlanarSceneEnv(gym.Env):
 
     # ---- helpers -----------------------------------------------------------------------------------------
 
+    def objects(self) -> list[dict[str, Any]]:
+        """Every object's id, colour, shape and current position (the demo page's positions table)."""
+        return [{"id": item["id"], "color": item["color"], "shape": item["shape"], "x": float(x), "y": float(y)}
+                for item, (x, y) in zip(self._start.get("objects", []), self._positions, strict=False)]
+
     @property
     def scene(self) -> Scene | None:
         """The scene as it was at reset."""

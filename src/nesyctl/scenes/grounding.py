@@ -7,9 +7,8 @@ one object must fit. Zero fitting objects is a *missing object*, several an *amb
 in a pick (two objects within TIE_PX) is ambiguous too: in each case the program is ``None`` and the reason
 says which words failed, so nothing moves (a wrong move is worse than none).
 
->>> scene = Scene(objects=(...))       # red_star at the top, blue_star below it, blue_cube
->>> ground(parse_text("move any star top below any cube - end", 3), scene)
-(Program(steps=(Step(move='red_star', relation='below', target='blue_cube'),)), '')
+For example, over a scene with red_star at the top, blue_star below it and blue_cube, the text
+``move any star top below any cube - end`` grounds to ``red_star below blue_cube``.
 """
 
 from __future__ import annotations

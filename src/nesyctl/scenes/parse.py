@@ -5,7 +5,7 @@ what the words say (colour, shape, which one) rather than by id; :mod:`nesyctl.s
 over the scene, as CLEVR's programs filter, pick a unique object and relate (filter -> unique -> relate).
 "the yellow moon a bit to the left, then put the star under it" becomes::
 
-    move yellow moon - shift_left then move any star - below yellow moon - end
+    move yellow moon - shift left then move any star - below yellow moon - end
 
 A description is ``COLOUR SHAPE PICK``: COLOUR in red / blue / green / yellow, SHAPE in moon / cube / star /
 pentagon ("block", "box", "square" name a cube; "crescent" a moon; "five-sided" a pentagon), ``any`` where
@@ -21,9 +21,10 @@ at a time (:mod:`nesyctl.scenes.reasoner`), so the text is valid by construction
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
-from nesyctl.scenes.program import IN_REGION, OBJECT_RELATIONS, REGIONS, RELATIONS, target_kind
+from nesyctl.scenes.program import REGIONS, RELATIONS, target_kind
 from nesyctl.scenes.scene import COLORS, SHAPES
 
 ANY, OTHER, NO_PICK = "any", "other", "-"
@@ -33,6 +34,12 @@ EXTREMES = ("top", "bottom", "left", "right", "center")
 RELATIVE_PICKS = ("nearest", "farthest")
 PICKS = (NO_PICK, *EXTREMES, *RELATIVE_PICKS)
 NONE_WORD, MOVE, THEN, END = "none", "move", "then", "end"
+# Relations and regions are written as words ("above_left_of" -> "above left of", "top_left" -> "top left"), so
+# that at every point of a program the words that may come next start with different tokens: a backend that
+# scores choices then fills each slot in one model call, looking at the first token only.
+RELATION_WORDS = {relation: tuple(relation.split("_")) for relation in RELATIONS}
+REGION_WORDS = {region: tuple(region.split("_")) for region in REGIONS}
+_REGION_STARTS = tuple(sorted({parts[0] for parts in REGION_WORDS.values()}))
 
 
 @dataclass(frozen=True)
@@ -75,11 +82,11 @@ class ParsedProgram:
         parts = []
         for index, step in enumerate(self.steps):
             parts.append(MOVE if index == 0 else f"{THEN} {MOVE}")
-            parts += step.move.words() + [step.relation]
+            parts += step.move.words() + list(RELATION_WORDS[step.relation])
             if isinstance(step.target, Description):
                 parts += step.target.words()
             elif isinstance(step.target, str):
-                parts.append(step.target)
+                parts += REGION_WORDS[step.target]
         return " ".join([*parts, END])
 
 
@@ -90,104 +97,115 @@ class ParseSyntaxError(ValueError):
     """Text that is not a program of this grammar."""
 
 
-def slots(words: list[str], max_steps: int) -> tuple[str, ...]:
-    """The words that may follow ``words`` (a valid prefix); () when the program is complete."""
-    state = _walk(words, max_steps)
-    return state
+def _phrase(words: list[str], position: int, table: dict[str, tuple[str, ...]],
+            follow: Callable[[str], tuple[str, ...]]) -> tuple[int, str | None, tuple[str, ...]]:
+    """Read the longest label of ``table`` spelled from ``position``: (new position, label, ()), or at the end
+    of the words (position, None, what may come next). ``follow(label)``: the words that may come after it."""
+    spelled: list[str] = []
+    while True:
+        complete = [label for label, parts in table.items() if list(parts) == spelled]
+        longer = sorted({parts[len(spelled)] for parts in table.values()
+                         if len(parts) > len(spelled) and list(parts[:len(spelled)]) == spelled})
+        at_end = position + len(spelled) == len(words)
+        if at_end:
+            return position, None, tuple(longer) + (follow(complete[0]) if complete else ())
+        word = words[position + len(spelled)]
+        if word in longer:
+            spelled.append(word)
+            continue
+        if complete:
+            return position + len(spelled), complete[0], ()
+        raise ParseSyntaxError(f"{word!r} cannot follow {' '.join(spelled) or 'here'} (expected "
+                               f"{', '.join(longer)})")
 
 
-def _walk(words: list[str], max_steps: int) -> tuple[str, ...]:
-    position, steps = 0, 0
+def _description(words: list[str], position: int) -> tuple[int, Description | None, tuple[str, ...]]:
+    """Read a description from ``position``: (new position, it, ()) or (position, None, what may come next)."""
+    read = []
+    for options in (PARSE_COLORS, PARSE_SHAPES, PICKS):
+        if position == len(words):
+            return position, None, options
+        if words[position] not in options:
+            raise ParseSyntaxError(f"{words[position]!r} is not one of {', '.join(options)}")
+        read.append(words[position])
+        position += 1
+    relative = None
+    if read[2] in RELATIVE_PICKS:
+        other = []
+        for options in (PARSE_COLORS, PARSE_SHAPES):
+            if position == len(words):
+                return position, None, options
+            if words[position] not in options:
+                raise ParseSyntaxError(f"{words[position]!r} is not one of {', '.join(options)}")
+            other.append(words[position])
+            position += 1
+        relative = Description(*other)
+    return position, Description(read[0], read[1], read[2], relative), ()
+
+
+def _walk(words: list[str], max_steps: int) -> tuple[tuple[str, ...], ParsedProgram | None]:
+    """What may follow ``words``, and the program once they are complete."""
     if not words:
-        return (MOVE, NONE_WORD)
+        return (MOVE, NONE_WORD), None
     if words[0] == NONE_WORD:
         if len(words) > 1:
             raise ParseSyntaxError("nothing may follow 'none'")
-        return ()
+        return (), NONE_PROGRAM
+    position, steps = 0, []
     while True:
-        if words[position] not in (MOVE, THEN):
-            raise ParseSyntaxError(f"expected {MOVE!r} or {THEN!r} at word {position + 1}")
-        if words[position] == THEN:
-            position += 1
+        expected = MOVE if not steps else THEN
+        if words[position] != expected:
+            raise ParseSyntaxError(f"expected {expected!r} at word {position + 1}, got {words[position]!r}")
+        position += 1
+        if steps:
             if position == len(words):
-                return (MOVE,)
+                return (MOVE,), None
             if words[position] != MOVE:
                 raise ParseSyntaxError(f"expected {MOVE!r} after {THEN!r}")
-        position += 1
-        steps += 1
-        position, expected = _description(words, position)
-        if expected:
-            return expected
-        if position == len(words):
-            return RELATIONS
-        relation = words[position]
-        if relation not in RELATIONS:
-            raise ParseSyntaxError(f"unknown relation {relation!r}")
-        position += 1
-        kind = target_kind(relation)
-        if kind == "object":
-            position, expected = _description(words, position)
-            if expected:
-                return expected
-        elif kind == "region":
-            if position == len(words):
-                return tuple(REGIONS)
-            if words[position] not in REGIONS:
-                raise ParseSyntaxError(f"unknown region {words[position]!r}")
             position += 1
+        position, move, expected_words = _description(words, position)
+        if move is None:
+            return expected_words, None
+        step_end = (THEN, END) if len(steps) + 1 < max_steps else (END,)
         if position == len(words):
-            return (THEN, END) if steps < max_steps else (END,)
+            return tuple(sorted({parts[0] for parts in RELATION_WORDS.values()})), None
+        def after_relation(label: str, step_end=step_end) -> tuple[str, ...]:
+            kind = target_kind(label)  # the first words of its target, or the step's end
+            return PARSE_COLORS if kind == "object" else _REGION_STARTS if kind == "region" else step_end
+
+        position, relation, expected_words = _phrase(words, position, RELATION_WORDS, after_relation)
+        if relation is None:
+            return expected_words, None
+        kind = target_kind(relation)
+        target: Description | str | None = None
+        if kind == "object":
+            position, target, expected_words = _description(words, position)
+            if target is None:
+                return expected_words, None
+        elif kind == "region":
+            position, target, expected_words = _phrase(words, position, REGION_WORDS,
+                                                       lambda _label, step_end=step_end: step_end)
+            if target is None:
+                return expected_words, None
+        steps.append(ParsedStep(move, relation, target))
+        if position == len(words):
+            return step_end, None
         if words[position] == END:
             if position + 1 != len(words):
                 raise ParseSyntaxError("nothing may follow 'end'")
-            return ()
+            return (), ParsedProgram(tuple(steps))
+        if words[position] != THEN or len(steps) >= max_steps:
+            raise ParseSyntaxError(f"expected {' or '.join(step_end)} after step {len(steps)}")
 
 
-def _description(words: list[str], position: int) -> tuple[int, tuple[str, ...]]:
-    """Consume a description from ``position``; (new position, ()) or (position, what may come next)."""
-    for options in (PARSE_COLORS, PARSE_SHAPES, PICKS):
-        if position == len(words):
-            return position, options
-        if words[position] not in options:
-            raise ParseSyntaxError(f"{words[position]!r} is not one of {', '.join(options)}")
-        position += 1
-    if words[position - 1] in RELATIVE_PICKS:
-        for options in (PARSE_COLORS, PARSE_SHAPES):
-            if position == len(words):
-                return position, options
-            if words[position] not in options:
-                raise ParseSyntaxError(f"{words[position]!r} is not one of {', '.join(options)}")
-            position += 1
-    return position, ()
+def slots(words: list[str], max_steps: int) -> tuple[str, ...]:
+    """The words that may follow ``words`` (a valid prefix); () when the program is complete."""
+    return _walk(words, max_steps)[0]
 
 
 def parse_text(text: str, max_steps: int) -> ParsedProgram:
     """The ParsedProgram of complete program text; ParseSyntaxError otherwise."""
-    words = text.split()
-    if slots(words, max_steps) != () or not words:
+    expected, program = _walk(text.split(), max_steps)
+    if program is None or expected:
         raise ParseSyntaxError(f"incomplete program {text!r}")
-    if words == [NONE_WORD]:
-        return NONE_PROGRAM
-    steps, position = [], 0
-    while words[position] != END:
-        position += 2 if words[position] == THEN else 1  # "then move" / "move"
-        move, position = _read_description(words, position)
-        relation = words[position]
-        position += 1
-        target: Description | str | None = None
-        if relation in OBJECT_RELATIONS:
-            target, position = _read_description(words, position)
-        elif relation == IN_REGION:
-            target, position = words[position], position + 1
-        steps.append(ParsedStep(move, relation, target))
-    return ParsedProgram(tuple(steps))
-
-
-def _read_description(words: list[str], position: int) -> tuple[Description, int]:
-    color, shape, pick = words[position:position + 3]
-    position += 3
-    relative = None
-    if pick in RELATIVE_PICKS:
-        relative = Description(words[position], words[position + 1])
-        position += 2
-    return Description(color, shape, pick, relative), position
+    return program

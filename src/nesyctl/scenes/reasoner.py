@@ -3,7 +3,7 @@
 The prompt holds the instruction only, quoted as data (as the relation prompt does)::
 
     Instruction: "slide the yellow moon a bit to the left, then put the star under it"
-    Program: move yellow moon - shift_left then move any star - below yellow moon - end
+    Program: move yellow moon - shift left then move any star - below yellow moon - end
 
 The model writes the program after ``Program:``; :mod:`nesyctl.scenes.grounding` then runs it over the scene.
 Which scene it is changes nothing the model writes, so the prompt stays short and cached whatever the number of
@@ -72,8 +72,11 @@ def program_grammar() -> str:
     from nesyctl.scenes import parse
     from nesyctl.scenes.program import OBJECT_RELATIONS, REGIONS, SHIFTS
 
-    def alternatives(words) -> str:
-        return "(" + " | ".join(f'"{word}"' for word in words) + ")"
+    def alternatives(labels, spelled=lambda label: label) -> str:
+        return "(" + " | ".join(f'"{spelled(label)}"' for label in labels) + ")"
+
+    def relation(label: str) -> str:
+        return " ".join(parse.RELATION_WORDS[label])
 
     return "\n".join([
         f'root ::= " " ("{NONE_WORD}" | step (" then " step){{0,{c.MAX_PROGRAM_STEPS - 1}}} " end")',
@@ -82,9 +85,9 @@ def program_grammar() -> str:
         f'{alternatives(parse.RELATIVE_PICKS)} " " color " " shape)',
         f"color ::= {alternatives(parse.PARSE_COLORS)}",
         f"shape ::= {alternatives(parse.PARSE_SHAPES)}",
-        f"objrel ::= {alternatives(OBJECT_RELATIONS)}",
-        f"region ::= {alternatives(REGIONS)}",
-        f"shift ::= {alternatives(SHIFTS)}",
+        f"objrel ::= {alternatives(OBJECT_RELATIONS, relation)}",
+        f"region ::= {alternatives(REGIONS, lambda label: ' '.join(parse.REGION_WORDS[label]))}",
+        f"shift ::= {alternatives(SHIFTS, relation)}",
     ]) + "\n"
 
 

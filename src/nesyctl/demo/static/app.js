@@ -109,8 +109,9 @@ async function errorLine(response) {
 async function newStart(seed) {
   if (page.running) page.running.abort();
   clearEpisode();
-  const query = seed == null ? "" : `?seed=${encodeURIComponent(seed)}`;
-  const response = await fetch(`/api/start${query}`);
+  const params = new URLSearchParams({ world: $("world").value });
+  if (seed != null) params.set("seed", seed);
+  const response = await fetch(`/api/start?${params}`);
   if (!response.ok) return setStatus(await errorLine(response), "error");
   const start = await response.json();
   page.seed = start.seed;
@@ -126,7 +127,7 @@ function onEvent(name, message) {
   if (name === "start") {
     const goal = message.goal;
     showObjects(message.objects);
-    if (message.frame) showFrame(message.frame, `start #${message.seed}; shaded: the goal the model read, ${goal.relation}`);
+    if (message.frame) showFrame(message.frame, `start #${message.seed}; the goal the model read: ${goal.relation}`);
     addDecision(0, { ...goal, source: "the goal, read on the start state" }, message.normalized_distance);
     if (message.normalized_distance != null) page.curve.push(message.normalized_distance);
   } else if (name === "step") {
@@ -174,7 +175,8 @@ async function run(event) {
   page.running = controller;
   clearEpisode();
   setStatus(`reading "${instruction}"`);
-  const body = { instruction, method: $("method").value, model: $("model").value, seed: page.seed };
+  const body = { instruction, method: $("method").value, model: $("model").value, seed: page.seed,
+    world: $("world").value };
   try {
     const response = await fetch("/api/episodes", {
       method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),
@@ -204,6 +206,7 @@ async function init() {
   $("run").disabled = true; // until the first start state has arrived
   $("run-form").addEventListener("submit", run);
   $("new-start").addEventListener("click", () => newStart());
+  $("world").addEventListener("change", () => newStart(page.seed));
   drawCurve();
   const response = await fetch("/api/config");
   if (!response.ok) return setStatus(await errorLine(response), "error");
