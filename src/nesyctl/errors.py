@@ -26,3 +26,10 @@ class BackendUnavailableError(NesyctlError):
 class NativeCrashError(NesyctlError):
     """Native code (llama.cpp) died by a signal on this machine, seen in a child process before it could
     take this process down."""
+
+
+class BackendTimeoutError(BackendUnavailableError):
+    """One call got no answer within its timeout; unlike a server that is down, the next call may answer.
+
+    The LLM policies treat it as an invalid output of that decision (hold, retry or keep the last valid
+    decision); a plain ``BackendUnavailableError`` still ends the run's cell."""

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 
 from nesyctl.policies.base import Policy
+from nesyctl.wrappers.base import TRUE_STATE_KEY
 
 
 @dataclass
@@ -45,22 +46,32 @@ class EpisodeRecord:
         return asdict(self)
 
 
+def _true_state(observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+    """The state the record keeps: the true one when a sensor wrapper changed what the policy observes."""
+    return np.asarray(info[TRUE_STATE_KEY] if TRUE_STATE_KEY in info else observation, dtype=np.float64)
+
+
 def run_episode(env: gym.Env, policy: Policy, seed: int, options: dict[str, Any] | None = None) -> EpisodeRecord:
-    """Reset with (seed, options), then act until the goal holds or the horizon T truncates (Algorithm 1)."""
+    """Reset with (seed, options), then act until the goal holds or the horizon T truncates (Algorithm 1).
+
+    The policy sees the observation; the record keeps the true state (``info["true_state"]`` behind a sensor
+    wrapper), and the policy's reset info leaves that key out.
+    """
     started = time.perf_counter()
     observation, info = env.reset(seed=seed, options=options)
     unwrapped = env.unwrapped
     horizon = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else 0
+    state = _true_state(observation, info)
     record = EpisodeRecord(
         method=policy.name, model=getattr(policy, "model_spec", "-"), relation=info["relation"],
         instruction=info["instruction"], seed=seed, preset=unwrapped.preset, delta_max=unwrapped.delta_max,
-        horizon=horizon, start_state=observation.tolist(), feasible=info["feasible"],
+        horizon=horizon, start_state=state.tolist(), feasible=info["feasible"],
         initially_satisfied=info["initially_satisfied"], optimal_steps=info["optimal_steps"],
     )
     record.distances.append(info["distance"])
     record.normalized_distances.append(info["normalized_distance"])
-    record.trajectory.append(observation[:2].tolist())
-    policy.reset(info)
+    record.trajectory.append(state[:2].tolist())
+    policy.reset({key: value for key, value in info.items() if key != TRUE_STATE_KEY})
     success, steps = info["success"], 0
     while not success:  # the goal test comes first: a start that already satisfies it takes 0 steps
         action = policy.act(observation)
@@ -69,7 +80,7 @@ def run_episode(env: gym.Env, policy: Policy, seed: int, options: dict[str, Any]
         record.actions.append((np.asarray(action, dtype=float) * info["action_scale"]).tolist())
         record.distances.append(info["distance"])
         record.normalized_distances.append(info["normalized_distance"])
-        record.trajectory.append(observation[:2].tolist())
+        record.trajectory.append(_true_state(observation, info)[:2].tolist())
         success = bool(terminated)
         if truncated:
             break

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 from nesyctl.errors import ConfigError
 from nesyctl.policies.base import Policy, PolicyStats
@@ -10,6 +12,9 @@ from nesyctl.policies.dl import DLPolicy
 from nesyctl.policies.llm_dl import REPLAN_MODES, LLMDLPolicy
 from nesyctl.policies.llm_only import LLMOnlyPolicy
 from nesyctl.policies.rule_dl import RuleDLPolicy
+
+if TYPE_CHECKING:
+    from nesyctl.llm import Backend
 
 METHODS = ("dl", "llm", "llm+dl", "rule+dl")
 LLM_METHODS = ("llm", "llm+dl")
@@ -23,8 +28,14 @@ def _controller(checkpoint: str | None, delta_max: float | None):
 
 
 def make_policy(method: str, model: str | None = None, replan: str = "every_step", checkpoint: str | None = None,
-                delta_max: float | None = None, **reasoner_options) -> Policy:
-    """Build a policy by method name; `model` is a backend spec (default: the embedded default model)."""
+                delta_max: float | None = None, on_invalid: str = "hold", retries: int = 0,
+                backend_wrapper: Callable[[Backend], Backend] | None = None, **reasoner_options) -> Policy:
+    """Build a policy by method name; `model` is a backend spec (default: the embedded default model).
+
+    `on_invalid` and `retries` (the LLM methods) say what a step does when the model's answer stays invalid;
+    `backend_wrapper`, if given, is applied to the backend before the reasoner sees it (e.g. fault injection,
+    `lambda backend: FaultyBackend(backend, FaultConfig(rate=0.3))`).
+    """
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     if replan not in REPLAN_MODES:
@@ -32,8 +43,8 @@ def make_policy(method: str, model: str | None = None, replan: str = "every_step
     if method == "llm":
         from nesyctl.symbolic import CoordinateReasoner
 
-        spec, backend = _backend(model)
-        return LLMOnlyPolicy(CoordinateReasoner(backend), spec)
+        spec, backend = _backend(model, backend_wrapper)
+        return LLMOnlyPolicy(CoordinateReasoner(backend), spec, on_invalid=on_invalid, retries=retries)
     controller = _controller(checkpoint, delta_max)
     if method == "dl":
         return DLPolicy(controller)
@@ -43,15 +54,17 @@ def make_policy(method: str, model: str | None = None, replan: str = "every_step
         return RuleDLPolicy(controller, KeywordRelationParser())
     from nesyctl.symbolic import RelationReasoner
 
-    spec, backend = _backend(model)
-    return LLMDLPolicy(controller, RelationReasoner(backend, **reasoner_options), spec, replan=replan)
+    spec, backend = _backend(model, backend_wrapper)
+    return LLMDLPolicy(controller, RelationReasoner(backend, **reasoner_options), spec, replan=replan,
+                       on_invalid=on_invalid, retries=retries)
 
 
-def _backend(model: str | None):
+def _backend(model: str | None, wrapper: Callable[[Backend], Backend] | None = None):
     from nesyctl.llm import DEFAULT_MODEL, get_backend
 
     spec = model or DEFAULT_MODEL
-    return spec, get_backend(spec)
+    backend = get_backend(spec)
+    return spec, backend if wrapper is None else wrapper(backend)
 
 
 __all__ = ["LLM_METHODS", "METHODS", "REPLAN_MODES", "DLPolicy", "LLMDLPolicy", "LLMOnlyPolicy", "Policy",

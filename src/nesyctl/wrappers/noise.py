@@ -1,0 +1,33 @@
+"""Gaussian sensor noise on every coordinate of the state observation."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from nesyctl.wrappers.base import SensorWrapper, check_non_negative, require_state_space
+
+
+class GaussianNoiseObservation(SensorWrapper):
+    """Adds independent N(0, sigma^2) px noise to each of x_r, y_r, x_b, y_b, fresh at every step.
+
+    The reading is clipped to the workspace [0, C] (a camera reports positions inside its frame), so near an
+    edge the noise is not zero-mean. ``sigma=0`` passes the state through unchanged.
+
+    >>> env = GaussianNoiseObservation(make_env(), sigma=10.0)
+    >>> noisy, info = env.reset(seed=0)      # info["true_state"] holds the exact state
+    """
+
+    stream = 1
+
+    def __init__(self, env: gym.Env, sigma: float) -> None:
+        super().__init__(env, sigma=sigma)
+        require_state_space(env, type(self).__name__)
+        self.sigma = check_non_negative("noise sigma", sigma, "px")
+        self._low, self._high = env.observation_space.low, env.observation_space.high
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        if self.sigma == 0.0:
+            return np.array(observation, dtype=np.float64, copy=True)
+        noisy = observation + self.rng.normal(0.0, self.sigma, size=observation.shape)
+        return np.clip(noisy, self._low, self._high)
