@@ -48,7 +48,7 @@ class EpisodeRecord:
 
 def _true_state(observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
     """The state the record keeps: the true one when a sensor wrapper changed what the policy observes."""
-    return np.asarray(info[TRUE_STATE_KEY] if TRUE_STATE_KEY in info else observation, dtype=np.float64)
+    return np.asarray(info.get(TRUE_STATE_KEY, observation), dtype=np.float64)
 
 
 def run_episode(env: gym.Env, policy: Policy, seed: int, options: dict[str, Any] | None = None) -> EpisodeRecord:

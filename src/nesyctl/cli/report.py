@@ -18,10 +18,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handler(args: argparse.Namespace) -> int:
-    from nesyctl.experiments.report import write_report
+    from nesyctl.experiments.suites import write_suite_report
 
     if not args.directory.is_dir():
         raise ConfigError(f"{args.directory} is not a folder; pass the --out folder of `nesyctl reproduce`")
-    files = write_report(args.directory)
+    files = write_suite_report(args.directory)  # the paper's report, or that of the folder's suite
     print(f"{len(files.tables)} tables and {len(files.figures)} figures; open {files.index}")
     return 0

@@ -1,11 +1,14 @@
 """`nesyctl reproduce`: run the paper's sweep (methods x models x tasks x N episodes), then write its report.
 
 Results go to ``--out`` one line per finished episode; running the same command again resumes.
+``--suite NAME`` runs another experiment suite instead: each is a module ``nesyctl.cli.reproduce_NAME`` with a
+``handler(args)`` that reads the shared options it needs (the paper's suite is this module's own handler).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from pathlib import Path
 
@@ -24,6 +27,7 @@ from nesyctl.experiments.grid import (
 from nesyctl.relations import RELATIONS
 
 ALL = "all"
+SUITES = ("paper", "robustness")  # another suite: add its name and a module nesyctl.cli.reproduce_<name>
 RUNS_DIR = Path("runs")
 EXIT_PARTIAL = 1  # some cells failed (model missing, server down); the rest is saved and reported
 
@@ -41,7 +45,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "reproduce", help="run the paper's experiment grid and write its tables and figures",
         description="Run methods x models x tasks x N episodes with shared start states, save every episode "
                     "as it ends (re-run to resume), then write DIR/report/.")
-    parser.add_argument("--models", type=_csv, default=DEFAULT_MODELS,
+    parser.add_argument("--suite", choices=SUITES, default="paper",
+                        help="which experiment: 'paper' (default, the paper's grid) or 'robustness' (sensor "
+                             "noise, dropout, pixels, failing models; see docs/robustness.md)")
+    parser.add_argument("--models", type=_csv, default=None,
                         help="comma-separated model specs for the LLM methods (default "
                              f"{','.join(DEFAULT_MODELS)}; e.g. ollama:mistral, openai:http://host:port/v1#model)")
     parser.add_argument("--methods", type=_csv, default=PAPER_METHODS,
@@ -74,9 +81,10 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
     episodes = args.episodes
     if episodes is None:
         episodes = QUICK_EPISODES if args.quick else PAPER_EPISODES
-    return SweepConfig(models=tuple(args.models), methods=tuple(args.methods), relations=tuple(args.tasks),
-                       episodes=episodes, preset=args.preset, phrasing=args.phrasing, seed=args.seed,
-                       delta_max=args.delta_max, horizon=args.horizon, replan=args.replan)
+    models = DEFAULT_MODELS if args.models is None else args.models
+    return SweepConfig(models=tuple(models), methods=tuple(args.methods), relations=tuple(args.tasks),
+                       episodes=episodes, preset=args.preset, phrasing=args.phrasing,
+                       seed=args.seed, delta_max=args.delta_max, horizon=args.horizon, replan=args.replan)
 
 
 def default_out(args: argparse.Namespace) -> Path:
@@ -84,6 +92,8 @@ def default_out(args: argparse.Namespace) -> Path:
 
 
 def handler(args: argparse.Namespace) -> int:
+    if args.suite != "paper":
+        return int(importlib.import_module(f"nesyctl.cli.reproduce_{args.suite}").handler(args))
     from nesyctl.experiments.report import write_report
     from nesyctl.experiments.runner import run_sweep
 

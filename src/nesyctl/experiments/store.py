@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -96,8 +97,9 @@ def read_jsonl(path: Path) -> list[dict[str, Any]]:
 class ResultStore:
     """Read and append the rows of one sweep folder. Use ``open_store`` to create or resume one."""
 
-    def __init__(self, directory: Path) -> None:
+    def __init__(self, directory: Path, key: Callable[[dict[str, Any]], tuple] = record_key) -> None:
         self.directory = Path(directory)
+        self.key = key  # a row's identity; another suite (robustness) keys its rows differently
         self.results_path = self.directory / RESULTS
         self.errors_path = self.directory / ERRORS
         self.manifest_path = self.directory / MANIFEST
@@ -107,14 +109,14 @@ class ResultStore:
         seen: set[tuple] = set()
         unique = []
         for row in read_jsonl(self.results_path):
-            key = record_key(row)
+            key = self.key(row)
             if key not in seen:
                 seen.add(key)
                 unique.append(row)
         return unique
 
-    def done_keys(self) -> set[tuple[str, str, str, str, int]]:
-        return {record_key(row) for row in self.records()}
+    def done_keys(self) -> set[tuple]:
+        return {self.key(row) for row in self.records()}
 
     def errors(self) -> list[dict[str, Any]]:
         return read_jsonl(self.errors_path)
@@ -135,13 +137,14 @@ class ResultStore:
         _write_json_atomic(self.manifest_path, manifest)
 
 
-def open_store(directory: Path, config: SweepConfig, manifest: dict[str, Any]) -> ResultStore:
+def open_store(directory: Path, config: SweepConfig, manifest: dict[str, Any],
+               key: Callable[[dict[str, Any]], tuple] = record_key) -> ResultStore:
     """Create ``directory`` for ``config``, or resume it if it holds the same config; refuse any other.
 
     On a fresh folder ``manifest`` is written as given; on resume the stored manifest is kept (it describes
     the first run) and a truncated last results line is repaired.
     """
-    store = ResultStore(directory)
+    store = ResultStore(directory, key)
     if store.manifest_path.exists():
         stored = store.manifest().get("config")
         if stored != config.as_dict():

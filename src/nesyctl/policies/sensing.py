@@ -14,8 +14,9 @@ the update (blue keeps its estimate, red follows its commanded moves); without o
 to where the marker was last seen in this episode. If a marker has not been seen at all yet, the step holds
 still (zero action) and counts in ``perception_failures``; the next frame is tried again.
 
-``readings`` and ``estimates`` keep, per step, the state before and after the estimator, so that a caller
-who knows the truth (the runner, from ``info["true_state"]``) can measure both errors.
+``readings`` and ``estimates`` keep, per step, the state before and after the estimator (nan where the
+camera saw nothing), so that a caller who knows the truth (``estimation_errors`` with the episode's record)
+can measure both errors.
 """
 
 from __future__ import annotations
@@ -62,6 +63,8 @@ class SensingPolicy(Policy):
         if reading is None:
             self.perception_failures += 1
             self.stats.relations.append("none")
+            self.readings.append(np.full(4, np.nan))
+            self.estimates.append(np.full(4, np.nan))
             return np.zeros(2)
         estimate = reading
         if self.estimator is not None:
@@ -87,3 +90,18 @@ class SensingPolicy(Policy):
             return self.perception.locate(observation)
         except MarkerNotVisibleError:
             return None
+
+
+def estimation_errors(policy: SensingPolicy, start_state: list[float],
+                      trajectory: list[list[float]]) -> dict[str, float]:
+    """Mean marker position error (px, Euclidean, over both markers and every step) of the readings and of the
+    estimates the policy acted on, against the true states of the episode's record (blue never moves)."""
+    truth = [np.array([*red, *start_state[2:]]) for red in trajectory[: len(policy.estimates)]]
+
+    def mean_error(states: list[np.ndarray]) -> float:
+        errors = [np.hypot(s[0::2] - t[0::2], s[1::2] - t[1::2]) for s, t in zip(states, truth, strict=False)]
+        values = np.concatenate(errors) if errors else np.array([])
+        values = values[~np.isnan(values)]
+        return float(values.mean()) if values.size else float("nan")
+
+    return {"reading_error_px": mean_error(policy.readings), "estimate_error_px": mean_error(policy.estimates)}
