@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from nesyctl.cli import robustness_options
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON, PRESETS
 from nesyctl.relations import RELATIONS
 
@@ -28,6 +29,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--horizon", type=int, default=DEFAULT_HORIZON, help="horizon T in steps")
     parser.add_argument("--checkpoint", default=None, help="controller checkpoint (default: the shipped one)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    robustness_options.add_arguments(parser)
     parser.set_defaults(func=run)
 
 
@@ -35,24 +37,31 @@ def run(args: argparse.Namespace) -> int:
     from nesyctl.env import make_env
     from nesyctl.errors import ConfigError
     from nesyctl.metrics import summarize
-    from nesyctl.policies import make_policy
+    from nesyctl.policies.robust import make_robust_policy
+    from nesyctl.policies.sensing import estimation_errors
     from nesyctl.rollout import run_episode
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes must be at least 1, got {args.episodes}")
     if args.instruction is not None and not args.instruction.strip():
         raise ConfigError("--instruction is empty; give the instruction text, e.g. \"Move red above blue\"")
-    policy = make_policy(args.method, model=args.model, replan=args.replan, checkpoint=args.checkpoint,
-                         delta_max=args.delta_max)
-    env = make_env(args.preset, args.delta_max, args.horizon, bounded=policy.bounded)
+    sensor, faults = robustness_options.sensor_and_faults(args)
+    policy, injector = make_robust_policy(args.method, model=args.model, sensor=sensor, filter=args.filter,
+                                          faults=faults, replan=args.replan, checkpoint=args.checkpoint,
+                                          delta_max=args.delta_max, on_invalid=args.on_invalid, retries=args.retries)
+    env = sensor.apply(make_env(args.preset, args.delta_max, args.horizon, bounded=policy.bounded))
     tasks = RELATIONS if args.task == "all" else (args.task,)
-    records = []
+    records, errors, injected = [], [], 0
     for relation in tasks:
         options = {"relation": relation}
         if args.instruction:
             options["instruction"] = args.instruction
         for episode in range(args.episodes):
+            if injector is not None:
+                injector.reseed(args.seed + episode)
             records.append(run_episode(env, policy, seed=args.seed + episode, options=options).as_dict())
+            errors.append(estimation_errors(policy, records[-1]["start_state"], records[-1]["trajectory"]))
+            injected += sum(injector.counts.values()) if injector is not None else 0
         if not args.json:
             done = summarize([r for r in records if r["relation"] == relation])
             print(f"{relation:9s} success {done['success_rate']:.3f}  avg steps {_fmt(done['avg_steps'])}  "
@@ -61,12 +70,21 @@ def run(args: argparse.Namespace) -> int:
                "episodes": len(records), "delta_max": args.delta_max, "horizon": args.horizon,
                "replan": args.replan, "seed": args.seed, **summarize(records)}
     summary.setdefault("llm_calls", sum(r["llm_calls"] for r in records))
+    summary.update(robustness_options.summary(args), faults_injected=injected,
+                   **{f"mean_{key}": _mean([e[key] for e in errors]) for key in errors[0]})
     if args.json:
         print(json.dumps(summary))
     else:
         for key, value in summary.items():
             print(f"{key:24s} {value}")
     return 0
+
+
+def _mean(values: list[float]) -> float | None:
+    import math
+
+    finite = [v for v in values if not math.isnan(v)]
+    return round(sum(finite) / len(finite), 4) if finite else None
 
 
 def _fmt(value) -> str:

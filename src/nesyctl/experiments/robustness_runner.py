@@ -107,27 +107,13 @@ class _Cells:
 
     def _agent(self, spec: RobustnessEpisode):
         """The policy of a cell behind its perception and estimator, and its fault injector (or None)."""
-        from nesyctl.estimation import make_estimator
-        from nesyctl.llm.faults import FaultyBackend
-        from nesyctl.perception import MarkerPerception
-        from nesyctl.policies import make_policy
-        from nesyctl.policies.sensing import SensingPolicy
+        from nesyctl.policies.robust import make_robust_policy
 
         condition = spec.condition
-        faults = condition.faults(seed=self.config.seed)
-        injectors: list[FaultyBackend] = []
-
-        def inject(backend):
-            injectors.append(FaultyBackend(backend, faults))
-            return injectors[-1]
-
-        policy = make_policy(spec.method, model=None if spec.model == NO_MODEL else spec.model,
-                             replan=self.config.replan, delta_max=self.config.delta_max,
-                             backend_wrapper=inject if faults is not None else None, **condition.policy_options())
-        sensor = condition.sensor()
-        perception = MarkerPerception() if sensor.obs == "pixels" else None
-        agent = SensingPolicy(policy, perception, make_estimator(condition.filter, sensor.measurement_std()))
-        return agent, (injectors[0] if injectors else None)
+        return make_robust_policy(spec.method, None if spec.model == NO_MODEL else spec.model,
+                                  sensor=condition.sensor(), filter=condition.filter,
+                                  faults=condition.faults(seed=self.config.seed), replan=self.config.replan,
+                                  delta_max=self.config.delta_max, **condition.policy_options())
 
     def _fail(self, specs: list[RobustnessEpisode], error: Exception, stage: str) -> None:
         first = specs[0]
