@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any
 
 PACKAGES: tuple[str, ...] = (
-    "nesyctl", "numpy", "torch", "gymnasium", "llama_cpp_python", "openai", "matplotlib")
+    "nesyctl", "numpy", "torch", "gymnasium", "llama_cpp_python", "openai", "matplotlib", "filterpy", "scikit-image",
+    "scipy")
 _GIT_TIMEOUT_S = 5.0
 _HASH_CHUNK = 1 << 20
 _CHECKPOINT_GLOB = "*.npz"  # shipped controller weights (pyproject package-data)
