@@ -137,6 +137,7 @@ class MarkerPerception:
         first, second = (c for c in range(3) if c != channel)
         pixels = image.astype(np.int16)
         score = (pixels[..., channel] - np.maximum(pixels[..., first], pixels[..., second])).astype(np.float32)
+        np.maximum(score, 0.0, out=score)  # the other marker counts as floor, so smoothing stays symmetric
         if self.config.smoothing > 0:
             score = gaussian(score, sigma=self.config.smoothing, preserve_range=True)
         marker_score = colour_score(RED if name == "red" else BLUE, channel)
