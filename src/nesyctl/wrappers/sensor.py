@@ -26,7 +26,8 @@ from nesyctl.wrappers.quantize import QuantizeObservation
 
 OBSERVATIONS = ("state", "pixels")
 QUANTIZATION_STD_FACTOR = 12 ** -0.5  # std of a uniform rounding error, as a fraction of the step
-PERCEPTION_STD_PX = 1.0  # measurement std assumed for the camera (measured: benchmarks/bench_perception.py)
+PERCEPTION_STD_PX = 1.0  # measurement std assumed for a clean camera image (benchmarks/bench_perception.py)
+PIXEL_NOISE_PER_PX = 40.0  # ... and 1 px more per 40 levels of pixel noise beyond the first 40 (same bench)
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,7 @@ class SensorConfig:
     def measurement_std(self) -> float:
         """The std (px) of one reading's error, as a state estimator should assume it (at least 1 px)."""
         quantization = self.quantization * QUANTIZATION_STD_FACTOR
-        own = PERCEPTION_STD_PX if self.obs == "pixels" else 0.0
+        own = PERCEPTION_STD_PX * max(1.0, self.pixel_noise / PIXEL_NOISE_PER_PX) if self.obs == "pixels" else 0.0
         return float(max(1.0, np.sqrt(self.noise ** 2 + quantization ** 2 + own ** 2)))
 
     def apply(self, env: gym.Env) -> gym.Env:
