@@ -109,3 +109,22 @@ def test_the_robustness_suite_refuses_what_it_does_not_run(tmp_path):
     result = cli("reproduce", "--suite", "robustness", "--methods", "dl,rule+dl", "--out", str(tmp_path / "y"),
                  check=False)
     assert result.returncode == 2 and "drop rule+dl" in result.stderr
+
+
+def test_a_folder_grows_with_more_levels_and_episodes_but_refuses_other_changes(tmp_path):
+    small = RobustnessConfig.quick(methods=("dl",), dl_episodes=3, noise_levels=(0.0,), dropout_levels=(0.0,),
+                                   pixel_noise_levels=(0.0,))
+    first = run_robustness(small, tmp_path, command_line=["test"])
+    before = (tmp_path / RESULTS).read_text()
+    grown = RobustnessConfig.quick(methods=("dl",), dl_episodes=4, noise_levels=(0.0, 20.0), dropout_levels=(0.0,),
+                                   pixel_noise_levels=(0.0,))
+    second = run_robustness(grown, tmp_path, command_line=["test"])
+    assert second.skipped == first.ran and second.ran == len(episodes(grown)) - first.ran
+    assert (tmp_path / RESULTS).read_text().startswith(before)  # the saved rows are kept as they were
+    manifest = json.loads((tmp_path / MANIFEST).read_text())
+    assert manifest["config"] == grown.as_dict() and manifest["grown"][0]["previous_config"] == small.as_dict()
+    with pytest.raises(ConfigError, match="different config"):
+        run_robustness(RobustnessConfig.quick(methods=("dl",), dl_episodes=4, noise_levels=(0.0, 20.0),
+                                              dropout_levels=(0.0,), pixel_noise_levels=(0.0,), seed=1), tmp_path)
+    with pytest.raises(ConfigError, match="different config"):  # fewer episodes is not growth
+        run_robustness(small, tmp_path)

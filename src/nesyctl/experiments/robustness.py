@@ -29,7 +29,7 @@ every axis to a smoke run.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON, PRESETS
@@ -129,14 +129,15 @@ class RobustnessConfig:
     dl_episodes: int = 200  # per DL-only cell
     llm_dl_episodes: int = 50  # per LLM+DL cell
     llm_episodes: int = 10  # per LLM-only cell
-    noise_levels: tuple[float, ...] = (0.0, 2.0, 5.0, 10.0, 20.0, 40.0)
+    # the issue's levels, extended past them until something breaks (80, 160 px; dropout 0.9; p 0.7, 0.9)
+    noise_levels: tuple[float, ...] = (0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0)
     llm_noise_levels: tuple[float, ...] = (0.0, 10.0, 40.0)  # LLM-only's noise levels
-    dropout_levels: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8)
+    dropout_levels: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8, 0.9)
     dropout_noise: float = 10.0  # sigma of the dropout arm
-    fault_rates: tuple[float, ...] = (0.0, 0.1, 0.3, 0.5)
+    fault_rates: tuple[float, ...] = (0.0, 0.1, 0.3, 0.5, 0.7, 0.9)
     kind_rate: float = 0.3  # fault rate of the fault_kinds arm
     claim_noise: float = 10.0  # the "moderate sensor noise" of the claim arm
-    pixel_noise_levels: tuple[float, ...] = (0.0, 20.0, 40.0, 80.0, 120.0)
+    pixel_noise_levels: tuple[float, ...] = (0.0, 20.0, 40.0, 80.0, 120.0, 160.0, 200.0)
     pixel_blur: float = 1.0  # blur of the noisy camera images
     seed: int = 0
     preset: str = "benchmark"
@@ -278,13 +279,32 @@ def episodes(config: RobustnessConfig) -> list[RobustnessEpisode]:
     return plan
 
 
+GROWABLE_LISTS = ("models", "methods", "noise_levels", "llm_noise_levels", "dropout_levels", "fault_rates",
+                  "pixel_noise_levels")
+GROWABLE_COUNTS = ("dl_episodes", "llm_dl_episodes", "llm_episodes")
+
+
+def grows(stored: dict[str, Any], wanted: dict[str, Any]) -> bool:
+    """Whether ``wanted`` only adds to ``stored`` (levels, models, methods, episodes), so that every saved row
+    is still a row of ``wanted``: row keys name the condition, not its place in a list, and episode i keeps
+    its seed. Any other difference (seed, relations, horizon, ...) would change saved rows' meaning."""
+    if set(stored) != set(wanted):
+        return False
+    for key, value in wanted.items():
+        if key in GROWABLE_LISTS:
+            if not set(stored[key]) <= set(value):
+                return False
+        elif key in GROWABLE_COUNTS:
+            if stored[key] > value:
+                return False
+        elif stored[key] != value:
+            return False
+    return True
+
+
 def condition_of(row: dict[str, Any]) -> Condition:
     """The condition stored in a row."""
     return Condition(**{f.name: row[f.name] for f in fields(Condition)})
-
-
-def with_models(config: RobustnessConfig, models: tuple[str, ...]) -> RobustnessConfig:
-    return replace(config, models=models)
 
 
 def _check_subset(name: str, values: tuple[str, ...], allowed: tuple[str, ...]) -> None:

@@ -2,10 +2,12 @@
 
 The same contract as the paper's sweep (``runner.py``, ``store.py``): one row per episode, appended and
 fsync'ed the moment the episode ends; a rerun skips every row already saved; a folder made by another config
-is refused; a model that cannot be loaded, or a server that stops answering, fails only its own cells (into
-``errors.jsonl``). Each (method, model, condition) cell gets its own policy (the model itself is loaded once
-and cached), its own sensor wrappers and estimator, and, when it injects faults, its own ``FaultyBackend``
-reseeded at every episode, so a resumed cell sees exactly the faults an uninterrupted one would.
+is refused, unless its config only grew (more levels, models, methods or episodes: the saved rows stay
+valid and only the new ones run); a model that cannot be loaded, or a server that stops answering, fails
+only its own cells (into ``errors.jsonl``). Each (method, model, condition) cell gets its own policy (the
+model itself is loaded once and cached), its own sensor wrappers and estimator, and, when it injects faults,
+its own ``FaultyBackend`` reseeded at every episode, so a resumed cell sees exactly the faults an
+uninterrupted one would.
 
 A row is the rollout's record (true states: ``trajectory``, ``distances``) plus the condition's fields and
 what the sensor side did: ``reading_error_px`` and ``estimate_error_px`` (mean marker error of what the policy
@@ -30,6 +32,7 @@ from nesyctl.experiments.robustness import (
     RobustnessConfig,
     RobustnessEpisode,
     episodes,
+    grows,
     robustness_key,
 )
 from nesyctl.experiments.runner import RunLog, SweepOutcome, describe_model
@@ -41,6 +44,7 @@ def run_robustness(config: RobustnessConfig, directory: Path, *, command_line: S
     """Run every episode of the suite not yet in ``directory`` and return what happened."""
     manifest = provenance.build_manifest(config.as_dict(), command_line)
     manifest["suite"] = SUITE
+    _grow(Path(directory), config, command_line)
     store = open_store(Path(directory), config, manifest, key=robustness_key)
     done = store.done_keys()
     plan = episodes(config)
@@ -135,6 +139,23 @@ class _Cells:
             description.pop("faults", None)  # the model itself; faults are part of each condition
             manifest["models"][model] = description
             self.store.write_manifest(manifest)
+
+
+def _grow(directory: Path, config: RobustnessConfig, command_line: Sequence[str] | None) -> None:
+    """Let a folder's config grow (more levels, models, methods or episodes) without losing its rows; the
+    manifest keeps what it was before, under ``grown``. Any other difference is refused by ``open_store``."""
+    store = ResultStore(directory, key=robustness_key)
+    if not store.manifest_path.exists():
+        return
+    manifest = store.manifest()
+    stored, wanted = manifest.get("config"), config.as_dict()
+    if stored == wanted or not isinstance(stored, dict) or not grows(stored, wanted):
+        return
+    manifest.setdefault("grown", []).append({"time": provenance.now_iso(), "previous_config": stored,
+                                             "command_line": list(command_line or []),
+                                             "git_revision": provenance.git_revision()})
+    manifest["config"] = wanted
+    store.write_manifest(manifest)
 
 
 def robustness_row(record: dict[str, Any], spec: RobustnessEpisode, agent: Any, env: Any,
