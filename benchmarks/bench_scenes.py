@@ -36,8 +36,9 @@ def _dl(episodes: int) -> None:
         steps = np.mean([r["steps"] for r in rows])
         bound = np.mean([r["optimal_steps"] for r in rows])
         s = summarize_scenes(rows)
+        above = np.mean([r["steps"] > r["optimal_steps"] for r in rows])
         print(f"DL-only  {family:10s} success {s['success_rate']:.4f}  mean steps {steps:.3f} / bound {bound:.3f}"
-              f" = {steps / bound:.3f}x  above the bound {np.mean([r['steps'] > r['optimal_steps'] for r in rows]):.3f}")
+              f" = {steps / bound:.3f}x  above the bound {above:.3f}")
     s = summarize_scenes(everything)
     steps = np.mean([r["steps"] for r in everything])
     bound = np.mean([r["optimal_steps"] for r in everything])

@@ -18,11 +18,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handler(args: argparse.Namespace) -> int:
-    from nesyctl.experiments.report import write_report
+    from nesyctl.experiments.suites import write_suite_report
 
     if not args.directory.is_dir():
         raise ConfigError(f"{args.directory} is not a folder; pass the --out folder of `nesyctl reproduce`")
-    files = write_report(args.directory)
-    print(f"{len(files.tables)} tables, {len(files.figures)} figures and {len(files.animations)} animations; "
-          f"open {files.index}")
+    files = write_suite_report(args.directory)  # the paper's report, or that of the folder's suite
+    animations = len(getattr(files, "animations", []) or [])
+    print(f"{len(files.tables)} tables, {len(files.figures)} figures and {animations} animations; open {files.index}")
     return 0

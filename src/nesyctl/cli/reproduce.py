@@ -1,11 +1,14 @@
 """`nesyctl reproduce`: run the paper's sweep (methods x models x tasks x N episodes), then write its report.
 
 Results go to ``--out`` one line per finished episode; running the same command again resumes.
+``--suite NAME`` runs another experiment suite instead: each is a module ``nesyctl.cli.reproduce_NAME`` with a
+``handler(args)`` that reads the shared options it needs (the paper's suite is this module's own handler).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from pathlib import Path
 
@@ -25,6 +28,7 @@ from nesyctl.experiments.grid import (
 from nesyctl.relations import RELATIONS
 
 ALL = "all"
+SUITES = ("paper", "robustness", "scenes")  # another suite: add its name and a module nesyctl.cli.reproduce_<name>
 RUNS_DIR = Path("runs")
 EXIT_PARTIAL = 1  # some cells failed (model missing, server down); the rest is saved and reported
 
@@ -42,13 +46,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "reproduce", help="run the paper's experiment grid and write its tables and figures",
         description="Run methods x models x tasks x N episodes with shared start states, save every episode "
                     "as it ends (re-run to resume), then write DIR/report/.")
-    parser.add_argument("--models", type=_csv, default=DEFAULT_MODELS,
+    parser.add_argument("--suite", choices=SUITES, default="paper",
+                        help="which experiment: 'paper' (default, the paper's grid), 'robustness' (sensor "
+                             "noise, dropout, pixels, failing models; docs/robustness.md) or 'scenes' (many "
+                             "objects, goal programs; docs/scenes.md)")
+    parser.add_argument("--models", type=_csv, default=None,
                         help="comma-separated model specs for the LLM methods (default "
                              f"{','.join(DEFAULT_MODELS)}; e.g. ollama:mistral, openai:http://host:port/v1#model)")
     parser.add_argument("--methods", type=_csv, default=PAPER_METHODS,
                         help=f"comma-separated, from {','.join(METHODS)} (default {','.join(PAPER_METHODS)})")
     parser.add_argument("--tasks", type=_tasks, default=RELATIONS,
-                        help=f"comma-separated relations or '{ALL}' (default {ALL})")
+                        help=f"comma-separated relations (task families with --suite scenes) or '{ALL}' "
+                             f"(default {ALL})")
     parser.add_argument("--episodes", type=checks.positive_int, default=None,
                         help=f"episodes per cell (default {PAPER_EPISODES}, the paper's N; "
                              f"{QUICK_EPISODES} with --quick)")
@@ -76,9 +85,10 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
     episodes = args.episodes
     if episodes is None:
         episodes = QUICK_EPISODES if args.quick else PAPER_EPISODES
-    return SweepConfig(models=tuple(args.models), methods=tuple(args.methods), relations=tuple(args.tasks),
-                       episodes=episodes, preset=args.preset, phrasing=args.phrasing, seed=args.seed,
-                       delta_max=args.delta_max, horizon=args.horizon, replan=args.replan)
+    models = DEFAULT_MODELS if args.models is None else args.models
+    return SweepConfig(models=tuple(models), methods=tuple(args.methods), relations=tuple(args.tasks),
+                       episodes=episodes, preset=args.preset, phrasing=args.phrasing,
+                       seed=args.seed, delta_max=args.delta_max, horizon=args.horizon, replan=args.replan)
 
 
 def default_out(args: argparse.Namespace) -> Path:
@@ -86,6 +96,8 @@ def default_out(args: argparse.Namespace) -> Path:
 
 
 def handler(args: argparse.Namespace) -> int:
+    if args.suite != "paper":
+        return int(importlib.import_module(f"nesyctl.cli.reproduce_{args.suite}").handler(args))
     from nesyctl.experiments.report import write_report
     from nesyctl.experiments.runner import run_sweep
     from nesyctl.llm import check_spec

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from nesyctl.cli import checks, output
+from nesyctl.cli import checks, output, robustness_options
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON, PRESETS
 from nesyctl.relations import RELATIONS, WORKSPACE_SIZE
 
@@ -42,6 +42,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--gif", type=Path, default=None, metavar="OUT.gif",
                         help="write an animated GIF of the run's first episode (with several episodes or relations, "
                              "only the first relation's first episode is drawn)")
+    robustness_options.add_arguments(parser)
     parser.set_defaults(func=run)
 
 
@@ -49,7 +50,8 @@ def run(args: argparse.Namespace) -> int:
     from nesyctl.env import make_env
     from nesyctl.errors import ConfigError
     from nesyctl.metrics import summarize
-    from nesyctl.policies import make_policy
+    from nesyctl.policies.robust import make_robust_policy
+    from nesyctl.policies.sensing import estimation_errors
     from nesyctl.rollout import run_episode
 
     if args.instruction is not None:
@@ -66,17 +68,24 @@ def run(args: argparse.Namespace) -> int:
         return run_scenes.run(args)
     if args.task not in TASKS:
         raise ConfigError(f"--task {args.task!r} is not a relation; choose one of {', '.join(TASKS)}")
-    policy = make_policy(args.method, model=args.model, replan=args.replan, checkpoint=args.checkpoint,
-                         delta_max=args.delta_max, model_options=checks.model_options(args.model_option))
-    env = make_env(args.preset, args.delta_max, args.horizon, bounded=policy.bounded)
+    sensor, faults = robustness_options.sensor_and_faults(args)
+    policy, injector = make_robust_policy(args.method, model=args.model, sensor=sensor, filter=args.filter,
+                                          faults=faults, replan=args.replan, checkpoint=args.checkpoint,
+                                          delta_max=args.delta_max, on_invalid=args.on_invalid, retries=args.retries,
+                                          model_options=checks.model_options(args.model_option))
+    env = sensor.apply(make_env(args.preset, args.delta_max, args.horizon, bounded=policy.bounded))
     tasks = RELATIONS if args.task == "all" else (args.task,)
-    records = []
+    records, errors, injected = [], [], 0
     for relation in tasks:
         options = {"relation": relation}
         if args.instruction:
             options["instruction"] = args.instruction
         for episode in range(args.episodes):
+            if injector is not None:
+                injector.reseed(args.seed + episode)
             records.append(run_episode(env, policy, seed=args.seed + episode, options=options).as_dict())
+            errors.append(estimation_errors(policy, records[-1]["start_state"], records[-1]["trajectory"]))
+            injected += sum(injector.counts.values()) if injector is not None else 0
         if not args.json:
             done = summarize([r for r in records if r["relation"] == relation])
             print(f"{relation:9s} success {done['success_rate']:.3f}  avg steps {_fmt(done['avg_steps'])}  "
@@ -87,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
                "episodes": len(records), "delta_max": args.delta_max, "horizon": args.horizon,
                "replan": args.replan, "seed": args.seed, **summarize(records)}
     summary.setdefault("llm_calls", sum(r["llm_calls"] for r in records))
+    summary.update(robustness_options.summary(args), faults_injected=injected,
+                   **{f"mean_{key}": _mean([e[key] for e in errors]) for key in errors[0]})
     if args.json:
         print(output.dumps(summary))
     else:
@@ -102,6 +113,13 @@ def _write_gif(path: Path, record: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(gif_bytes(frames))
     print(f"wrote {path} ({len(frames)} frames: {record['relation']}, seed {record['seed']})", file=sys.stderr)
+
+
+def _mean(values: list[float]) -> float | None:
+    import math
+
+    finite = [v for v in values if not math.isnan(v)]
+    return round(sum(finite) / len(finite), 4) if finite else None
 
 
 def _fmt(value) -> str:

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from collections import defaultdict
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from nesyctl.experiments.figures import colour, grouped_bars, label, plt, save
+from nesyctl.experiments.report import ReportFiles
 from nesyctl.experiments.store import REPORT_DIR, ResultStore
 from nesyctl.experiments.tables import Table, fmt
 from nesyctl.scenes.rendering import COLOR_RGB
@@ -97,7 +97,7 @@ def _paths_figure(rows: list[dict], family: str, folder: Path) -> Path | None:
     return save(figure, folder / f"scene_paths_{family}.png")
 
 
-def write_scene_report(directory: Path) -> dict[str, Any]:
+def write_scene_report(directory: Path) -> ReportFiles:
     """Tables and figures of a scene sweep into ``directory/report/``; returns what was written."""
     store = ResultStore(Path(directory))
     rows = [row for row in store.records() if row.get("suite") == "scenes"]
@@ -129,4 +129,6 @@ def write_scene_report(directory: Path) -> dict[str, Any]:
         lines += ["", "## Cells that did not run", ""] + [f"- {e['method']} {e['model']} {e['relation']}: "
                                                           f"{e['error']}" for e in errors[-20:]]
     index.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return {"index": index, "tables": table_files, "figures": figures}
+    files = ReportFiles(index)
+    files.tables, files.figures = table_files, figures
+    return files

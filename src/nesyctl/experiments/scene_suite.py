@@ -117,6 +117,7 @@ def run_scene_sweep(config: SceneSweepConfig, directory: Path, *, command_line: 
     from nesyctl.scenes.rollout import run_scene_episode
 
     manifest = provenance.build_manifest(config.as_dict(), command_line)
+    manifest["suite"] = SUITE
     store = open_store(Path(directory), config, manifest)
     done = store.done_keys()
     plan = scene_episodes(config)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ MANIFEST = "manifest.json"
 RESULTS = "results.jsonl"
 ERRORS = "errors.jsonl"
 REPORT_DIR = "report"
+BASE_ROW_FIELDS = ("method", "model", "episode", "seed", "success", "steps")
 # what the report reads of every row (nesyctl.rollout.EpisodeRecord plus the runner's keys)
 ROW_FIELDS = ("method", "model", "relation", "phrasing", "episode", "seed", "success", "steps", "distances",
               "normalized_distances", "trajectory", "optimal_steps")
@@ -99,8 +101,12 @@ def read_jsonl(path: Path) -> list[dict[str, Any]]:
 class ResultStore:
     """Read and append the rows of one sweep folder. Use ``open_store`` to create or resume one."""
 
-    def __init__(self, directory: Path) -> None:
+    def __init__(self, directory: Path, key: Callable[[dict[str, Any]], tuple] = record_key,
+                 row_fields: tuple[str, ...] | None = None) -> None:
         self.directory = Path(directory)
+        self.key = key  # a row's identity; another suite (robustness) keys its rows differently
+        # what every row must have: the paper's report fields, or (another suite's) the fields every row has
+        self.row_fields = row_fields or (ROW_FIELDS if key is record_key else BASE_ROW_FIELDS)
         self.results_path = self.directory / RESULTS
         self.errors_path = self.directory / ERRORS
         self.manifest_path = self.directory / MANIFEST
@@ -110,19 +116,19 @@ class ResultStore:
         seen: set[tuple] = set()
         unique = []
         for number, row in enumerate(read_jsonl(self.results_path), start=1):
-            missing = [name for name in ROW_FIELDS if name not in row] if isinstance(row, dict) else ["all"]
+            missing = [name for name in self.row_fields if name not in row] if isinstance(row, dict) else ["all"]
             if missing:
                 raise ConfigError(f"{self.results_path}: row {number} lacks {', '.join(missing)}; it was not "
                                   "written by `nesyctl reproduce` (or is damaged): remove that line or pass "
                                   "another folder")
-            key = record_key(row)
+            key = self.key(row)
             if key not in seen:
                 seen.add(key)
                 unique.append(row)
         return unique
 
-    def done_keys(self) -> set[tuple[str, str, str, str, int]]:
-        return {record_key(row) for row in self.records()}
+    def done_keys(self) -> set[tuple]:
+        return {self.key(row) for row in self.records()}
 
     def errors(self) -> list[dict[str, Any]]:
         return read_jsonl(self.errors_path)
@@ -143,13 +149,14 @@ class ResultStore:
         _write_json_atomic(self.manifest_path, manifest)
 
 
-def open_store(directory: Path, config: SweepConfig, manifest: dict[str, Any]) -> ResultStore:
+def open_store(directory: Path, config: SweepConfig, manifest: dict[str, Any],
+               key: Callable[[dict[str, Any]], tuple] = record_key) -> ResultStore:
     """Create ``directory`` for ``config``, or resume it if it holds the same config; refuse any other.
 
     On a fresh folder ``manifest`` is written as given; on resume the stored manifest is kept (it describes
     the first run) and a truncated last results line is repaired.
     """
-    store = ResultStore(directory)
+    store = ResultStore(directory, key)
     if store.manifest_path.exists():
         stored = store.manifest().get("config")
         if stored != config.as_dict():
