@@ -16,7 +16,7 @@ from nesyctl.experiments import aggregate, figures, figures_paths, tables
 from nesyctl.experiments.animations import Animation, episode_animations
 from nesyctl.experiments.grid import NO_MODEL, SweepConfig, cell_models
 from nesyctl.experiments.progress import format_duration
-from nesyctl.experiments.store import MANIFEST, REPORT_DIR, RESULTS, ResultStore
+from nesyctl.experiments.store import MANIFEST, REPORT_DIR, RESULTS, ROW_FIELDS, ResultStore
 
 MS_PER_S = 1000.0
 EMPTY_TABLE = "(nothing to show: this sweep lacks the methods this table compares)"
@@ -43,6 +43,13 @@ def write_report(directory: Path) -> ReportFiles:
     records = store.records()
     if not records:
         raise ConfigError(f"{store.results_path} holds no finished episode yet; nothing to report")
+    for record in records:
+        missing = [name for name in ROW_FIELDS if name not in record]
+        if missing:
+            raise ConfigError(f"{store.results_path}: the row of {record['method']} {record['model']} "
+                              f"{record['relation']} episode {record['episode']} lacks {', '.join(missing)}; it "
+                              "was not written by `nesyctl reproduce` (or is damaged): remove it or pass another "
+                              "folder")
     results = aggregate.group(records, config.get("models", ()))
     folder = directory / REPORT_DIR
     folder.mkdir(parents=True, exist_ok=True)

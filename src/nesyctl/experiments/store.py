@@ -28,8 +28,9 @@ MANIFEST = "manifest.json"
 RESULTS = "results.jsonl"
 ERRORS = "errors.jsonl"
 REPORT_DIR = "report"
-BASE_ROW_FIELDS = ("method", "model", "episode", "seed", "success", "steps")
-# what the report reads of every row (nesyctl.rollout.EpisodeRecord plus the runner's keys)
+KEY_FIELDS = ("method", "model", "relation", "phrasing", "episode")  # what record_key reads
+BASE_ROW_FIELDS = ("method", "model", "episode")  # what every suite's rows have
+# what the paper's report reads of every row (nesyctl.rollout.EpisodeRecord plus the runner's keys)
 ROW_FIELDS = ("method", "model", "relation", "phrasing", "episode", "seed", "success", "steps", "distances",
               "normalized_distances", "trajectory", "optimal_steps")
 
@@ -105,8 +106,8 @@ class ResultStore:
                  row_fields: tuple[str, ...] | None = None) -> None:
         self.directory = Path(directory)
         self.key = key  # a row's identity; another suite (robustness) keys its rows differently
-        # what every row must have: the paper's report fields, or (another suite's) the fields every row has
-        self.row_fields = row_fields or (ROW_FIELDS if key is record_key else BASE_ROW_FIELDS)
+        # what every row must have for its key: a row without them is damaged, not a KeyError later
+        self.row_fields = row_fields or (KEY_FIELDS if key is record_key else BASE_ROW_FIELDS)
         self.results_path = self.directory / RESULTS
         self.errors_path = self.directory / ERRORS
         self.manifest_path = self.directory / MANIFEST

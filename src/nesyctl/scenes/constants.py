@@ -26,6 +26,8 @@ SHIFT_PX = 90.0  # shift_*: at least 90 px from where the object stood when its 
 #                 delta_max = 100 clears it with 10 px to spare; Language-Table block2relativelocation "near"
 #                 is 0.15 m ~ 240 px, but "a little" here is one step)
 SHIFT_DIAGONAL_PX = 64.0  # per axis for the diagonal shifts: 90 px along the diagonal
+MIN_GOAL_DEPTH_PX = 8.0  # a feasible goal region reaches this far inside the workspace where the controller
+#                          aims (its nearest point, OVERSHOOT_PX inside, + 3 px): no sliver along a wall
 OVERSHOOT_PX = 5.0  # the controller aims this far inside a goal region (kappa of controller/data.py is 2 px;
 #                     the scene controller's final-step error is larger: p95 2-3 px on 19 relations)
 HORIZON_PER_STEP = 20  # T per program step: the paper task's T = 20 (its worst case is 8 steps)

@@ -5,9 +5,9 @@ with a richer task encoding::
 
     u = [p / C, a / C, (a - p) / C, (a - p) / |a - p|, |a - p| / C, sign(p - a), one_hot(relation)]   (B, 30)
 
-The unit vector and distance serve the disc relations (next_to, in); sign(p - a) (+1 at 0) the side of the
-anchor the object is on, where away_from's best move flips (its nearest far point is the far corner of the
-square of reach on that side).
+The unit vector and distance serve the disc relations (next_to, in); sign(p - a) the side of the anchor the
+object is on, where away_from's best move flips (its nearest far point is the far corner of the square of
+reach on that side). Both are 0 where the object stands on its anchor, as at a shift's first step.
 
 p is the moved object's centre, a the step's anchor (target object, region centre, or where a shift began).
 It is trained as the paper's controller is (Eq. 24, Adam), on synthetic geometry: the target is the per-axis
@@ -48,6 +48,7 @@ _SHIFT_INDICES = [predicates.relation_index(name) for name in SHIFTS]
 _IN_INDEX = predicates.relation_index(IN_REGION)
 # away_from's goal hugs the walls and corners (its nearest far point may flip sides): it gets more samples
 RELATION_WEIGHTS = {"away_from": 4.0, "next_to": 1.5, IN_REGION: 1.5}
+SHIFT_START_SHARE = 0.25  # shift samples drawn at their step's start, where most shifts are decided in one move
 
 
 @dataclass
@@ -84,7 +85,7 @@ def encode(movers: np.ndarray, anchors: np.ndarray, relation_index: np.ndarray,
     length = np.linalg.norm(offset, axis=1, keepdims=True)
     direction = offset / np.maximum(length, 1e-6)  # the disc relations' radial direction
     task = np.eye(len(RELATIONS))[np.asarray(relation_index, dtype=int)]
-    side = np.where(p >= a, 1.0, -1.0)
+    side = np.sign(p - a)  # 0 where the mover stands on the anchor: a shift's first step
     return np.concatenate([p, a, offset, direction, length, side, task], axis=1).astype(np.float32)
 
 
@@ -113,10 +114,12 @@ def make_dataset(n: int, seed: int, delta_max: float, near_goal_fraction: float 
     shifts = np.isin(relation, _SHIFT_INDICES)
     anchors[shifts] = np.clip(movers[shifts] + rng.uniform(-2.5, 2.5, size=(int(shifts.sum()), 2)) * c.SHIFT_PX,
                               0.0, size)
+    starting = shifts & (rng.random(n) < SHIFT_START_SHARE)  # the first step of a shift: mover on its anchor
+    anchors[starting] = movers[starting]
     regions = relation == _IN_INDEX
     centres = np.array(list(REGIONS.values()))
     anchors[regions] = centres[rng.integers(len(centres), size=int(regions.sum()))]
-    near = rng.random(n) < near_goal_fraction
+    near = (rng.random(n) < near_goal_fraction) & ~starting
     goals = predicates.goal_points(relation, movers, anchors)
     offsets = rng.uniform(-1.5, 1.5, size=(n, 2)) * delta_max
     movers[near] = np.clip(goals[near] + offsets[near], 0.0, size)

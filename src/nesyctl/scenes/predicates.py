@@ -132,6 +132,19 @@ def holds(relation: str, p, a) -> bool:
     raise KeyError(relation)
 
 
+def depth(relation: str, p, a) -> float:
+    """How far inside its goal region p lies, in px (negative outside): the margin a move has for error."""
+    p, a = np.asarray(p, dtype=np.float64), np.asarray(a, dtype=np.float64)
+    if relation in SIDES or relation in SHIFTS:
+        (dx, dy), margin = _direction(relation)
+        inside = [sign * (p[axis] - a[axis]) - margin for axis, sign in ((0, dx), (1, dy)) if sign]
+        return float(min(inside))
+    gap = float(np.linalg.norm(p - a))
+    if relation == "away_from":
+        return gap - c.AWAY_FROM_MIN_PX
+    return (c.NEXT_TO_MAX_PX if relation == "next_to" else c.REGION_RADIUS_PX) - gap
+
+
 def distance(relation: str, p, a) -> float:
     """The L-inf distance in px from p to the goal region (0 where the relation holds)."""
     p = np.asarray(p, dtype=np.float64).reshape(1, 2)

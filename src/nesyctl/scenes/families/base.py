@@ -3,7 +3,8 @@
 A family draws a scene and a program (Language-Table's reward modules draw blocks and a goal the same way).
 :func:`nominal_run` plays the program as the controller would: each step's mover goes straight to its goal
 region's nearest point (:func:`nesyctl.scenes.predicates.goal_points`). A task is kept only if that run is
-*feasible* - every end position inside the workspace and at least MIN_END_SEPARATION_PX from every other
+*feasible* - every end position inside the workspace, MIN_GOAL_DEPTH_PX inside its goal region (no sliver of a
+region along a wall), and at least MIN_END_SEPARATION_PX from every other
 object (objects are carried, so paths may cross, but they may not end on top of one another), no step already
 holds when it begins, and the program succeeds at the end. Its optimal bound is the sum of each step's fewest
 steps from where the previous step's nominal end left the objects.
@@ -57,8 +58,9 @@ def nominal_run(scene: Scene, program: Program, delta_max: float) -> NominalRun:
         total += predicates.optimal_steps(step.relation, positions[mover], anchor, delta_max)
         distances.append(predicates.distance(step.relation, positions[mover], anchor))
         end = predicates.goal_point(step.relation, positions[mover], anchor)
-        if not predicates.holds(step.relation, end, anchor):
-            return NominalRun(False, None, positions, f"step {index + 1}: its goal lies outside the workspace")
+        if predicates.depth(step.relation, end, anchor) < c.MIN_GOAL_DEPTH_PX:
+            return NominalRun(False, None, positions, f"step {index + 1}: its goal lies outside the workspace, "
+                                                      "or only a sliver of it inside")
         positions = positions.copy()
         positions[mover] = end
         if not separation_ok(positions, mover):
