@@ -34,3 +34,18 @@ def test_training_is_bit_identical_under_two_cpu_capabilities(tmp_path):
     assert avx2["kernels_pinned"] and sse["kernels_pinned"]
     assert avx2["sha256"] == sse["sha256"]
     assert (tmp_path / "avx2.npz").read_bytes() == (tmp_path / "sse.npz").read_bytes()
+
+
+def test_scene_controller_training_is_bit_identical_too(tmp_path):
+    small = ["--env", "scene", "--samples", "8192", "--epochs", "2", "--hidden", "64,64"]
+
+    def train(out: Path, **env: str) -> dict:
+        done = subprocess.run([sys.executable, "-m", "nesyctl", "train", "--out", str(out), *small, "--json"],
+                              capture_output=True, text=True, timeout=600,
+                              env={**os.environ, "PYTHONPATH": str(SRC), **env})
+        assert done.returncode == 0, done.stderr[-2000:]
+        return json.loads(done.stdout.strip().splitlines()[-1])
+
+    first = train(tmp_path / "a.npz", MKL_ENABLE_INSTRUCTIONS="AVX2")
+    second = train(tmp_path / "b.npz", MKL_ENABLE_INSTRUCTIONS="SSE4_2")
+    assert first["kernels_pinned"] and first["sha256"] == second["sha256"]

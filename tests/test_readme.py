@@ -25,10 +25,9 @@ def test_readme_has_the_two_command_quick_start():
 @pytest.mark.slow
 @pytest.mark.parametrize("index", range(len(_python_blocks())))
 def test_readme_python_example_runs(index, capsys):
-    exec(compile(_python_blocks()[index], f"README.md[python {index}]", "exec"), {})
+    block = _python_blocks()[index]
+    expected = re.search(r"# prints: (\S+)", block)
+    assert expected, "each README example says what it prints first (# prints: ...)"
+    exec(compile(block, f"README.md[python {index}]", "exec"), {})
     printed = capsys.readouterr().out.split()
-    assert printed, "the example prints its result"
-    if index == 0:
-        assert printed[0] == "True"  # the instruction was understood and the goal reached
-    else:
-        assert printed[0] == "right_of"
+    assert printed and printed[0] == expected.group(1)  # e.g. True: the instruction understood, the goal reached

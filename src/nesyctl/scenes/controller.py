@@ -1,7 +1,7 @@
 """The delta controller for any program step: (mover, anchor, relation) -> a bounded move.
 
-One network for all 19 relations, the paper's MLP (Eq. 14-16, :class:`nesyctl.controller.DeltaController`)
-with a richer task encoding::
+The paper's MLP (Eq. 14-16, :class:`nesyctl.controller.DeltaController`) with a richer task encoding: one
+network shared by 18 relations, and one of its own for ``away_from`` (:data:`OWN_NETWORKS`)::
 
     u = [p / C, a / C, (a - p) / C, (a - p) / |a - p|, |a - p| / C, sign(p - a), one_hot(relation)]   (B, 30)
 
@@ -27,11 +27,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import torch
+from torch import nn
 
 from nesyctl.controller.checkpoint import read_checkpoint, save_controller
 from nesyctl.controller.model import DeltaController
@@ -46,8 +47,8 @@ DEFAULT_SCENE_CHECKPOINT = Path(__file__).with_name("controller.npz")  # shipped
 _RETRAIN = "retrain it with `nesyctl train --env scene --out PATH` or omit --checkpoint to use the shipped one"
 _SHIFT_INDICES = [predicates.relation_index(name) for name in SHIFTS]
 _IN_INDEX = predicates.relation_index(IN_REGION)
-# away_from's goal hugs the walls and corners (its nearest far point may flip sides): it gets more samples
-RELATION_WEIGHTS = {"away_from": 4.0, "next_to": 1.5, IN_REGION: 1.5}
+# the disc relations are harder to fit than the sides: they get more samples
+RELATION_WEIGHTS = {"next_to": 1.5, IN_REGION: 1.5}
 SHIFT_START_SHARE = 0.25  # shift samples drawn at their step's start, where most shifts are decided in one move
 
 
@@ -57,6 +58,9 @@ class SceneControllerConfig:
 
     hidden_sizes: tuple[int, ...] = (256, 256)
     delta_max: float = 100.0
+    # the networks' tanh bound is headroom x delta_max and a move is then clipped to delta_max: a full step
+    # (the target of every step but the last) sits at tanh = 0.95, where the fit is precise, not at tanh -> 1
+    headroom: float = 1.05
     workspace_size: float = c.WORKSPACE_SIZE
     kind: str = KIND
     extra: dict = field(default_factory=dict)
@@ -67,10 +71,25 @@ class SceneControllerConfig:
             raise ConfigError(f"hidden_sizes must be positive layer widths, got {self.hidden_sizes}")
         if not 0 < self.delta_max <= self.workspace_size:
             raise ConfigError(f"delta_max must be in (0, {self.workspace_size:g}] px, got {self.delta_max}")
+        if not 1.0 <= self.headroom <= 2.0:
+            raise ConfigError(f"headroom must be in [1, 2], got {self.headroom}")
 
     @property
     def input_dim(self) -> int:
         return 11 + len(RELATIONS)
+
+    @property
+    def network_bound(self) -> float:
+        return self.delta_max * self.headroom
+
+
+@dataclass(frozen=True)
+class _NetworkShape:
+    """What DeltaController reads of a config: its bound here is the headroom's, wider than delta_max."""
+
+    input_dim: int
+    hidden_sizes: tuple[int, ...]
+    delta_max: float
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -89,10 +108,34 @@ def encode(movers: np.ndarray, anchors: np.ndarray, relation_index: np.ndarray,
     return np.concatenate([p, a, offset, direction, length, side, task], axis=1).astype(np.float32)
 
 
-class SceneController:
-    """The trained network behind one call per control step."""
+# Relations with a network of their own: away_from's best move flips side at the anchor and hugs walls and
+# corners, the one target the shared network fitted badly (measured: 1.14x the bound with one network).
+OWN_NETWORKS = {"away_from": ("away_from",)}
+SHARED = "shared"
 
-    def __init__(self, model: DeltaController) -> None:
+
+def network_of(relation: str) -> str:
+    return next((name for name, members in OWN_NETWORKS.items() if relation in members), SHARED)
+
+
+class SceneNetworks(nn.Module):
+    """The shared network and the dedicated ones, one paper MLP each; ``state_dict`` names are prefixed."""
+
+    def __init__(self, config: SceneControllerConfig) -> None:
+        super().__init__()
+        self.config = config
+        shape = _NetworkShape(config.input_dim, config.hidden_sizes, config.network_bound)
+        self.nets = nn.ModuleDict({name: DeltaController(shape) for name in (SHARED, *OWN_NETWORKS)})
+
+    def forward(self, u: torch.Tensor, relation: str) -> torch.Tensor:
+        bound = self.config.delta_max
+        return torch.clamp(self.nets[network_of(relation)](u), -bound, bound)  # (B, 30) -> (B, 2) px
+
+
+class SceneController:
+    """The trained networks behind one call per control step."""
+
+    def __init__(self, model: SceneNetworks) -> None:
         self.model = model
         self.config: SceneControllerConfig = model.config
 
@@ -100,14 +143,15 @@ class SceneController:
     def predict(self, mover: np.ndarray, anchor: np.ndarray, relation: str) -> np.ndarray:
         """The move (dx, dy) in px for one step of ``relation``."""
         u = torch.from_numpy(encode(mover, anchor, [predicates.relation_index(relation)], self.config))
-        return self.model(u)[0].double().numpy()
+        return self.model(u, relation)[0].double().numpy()
 
 
-def make_dataset(n: int, seed: int, delta_max: float, near_goal_fraction: float = 0.5):
-    """(movers, anchors, relation indices, targets in px): the module docstring's samples."""
+def make_dataset(n: int, seed: int, delta_max: float, near_goal_fraction: float = 0.5,
+                 relations: tuple[str, ...] = RELATIONS):
+    """(movers, anchors, relation indices, targets in px) of ``relations``: the module docstring's samples."""
     rng = np.random.default_rng(seed)
     size = c.WORKSPACE_SIZE
-    weights = np.array([RELATION_WEIGHTS.get(name, 1.0) for name in RELATIONS])
+    weights = np.array([RELATION_WEIGHTS.get(name, 1.0) if name in relations else 0.0 for name in RELATIONS])
     relation = rng.choice(len(RELATIONS), size=n, p=weights / weights.sum())
     movers = rng.uniform(0.0, size, size=(n, 2))
     anchors = rng.uniform(0.0, size, size=(n, 2))
@@ -136,23 +180,33 @@ class SceneTrainResult:
 
 
 DEFAULT_TRAIN = TrainConfig(samples=400_000, epochs=40, batch_size=1024, learning_rate=3e-3)
+OWN_NETWORK_SHARE = 0.75  # samples of a dedicated network, as a share of the shared network's
 
 
 def train_scene_controller(config: SceneControllerConfig | None = None, train_config: TrainConfig = DEFAULT_TRAIN,
                            on_epoch: Callable[[int, float], None] | None = None) -> SceneTrainResult:
+    """Each network on its own relations' samples (the shared one on all the others), seeded one by one."""
     config = config or SceneControllerConfig()
     started = time.perf_counter()
-    movers, anchors, relation, targets = make_dataset(train_config.samples, train_config.seed, config.delta_max,
-                                                      train_config.near_goal_fraction)
     with thread_count(train_config.threads):
         torch.manual_seed(train_config.seed)  # the initial weights
-        model = DeltaController(config)
-    model, loss = fit(model, encode(movers, anchors, relation, config), targets / config.delta_max, train_config,
-                      on_epoch)
-    controller = SceneController(model)
+        model = SceneNetworks(config)
+    losses = []
+    owned = {relation for members in OWN_NETWORKS.values() for relation in members}
+    groups = {SHARED: tuple(r for r in RELATIONS if r not in owned), **OWN_NETWORKS}
+    for offset, (name, relations) in enumerate(groups.items()):
+        share = 1.0 if name == SHARED else OWN_NETWORK_SHARE
+        samples = int(train_config.samples * share) // train_config.batch_size * train_config.batch_size
+        movers, anchors, relation, targets = make_dataset(samples, train_config.seed + 7 * offset, config.delta_max,
+                                                          train_config.near_goal_fraction, relations)
+        group_config = replace(train_config, samples=samples)
+        _, loss = fit(model.nets[name], encode(movers, anchors, relation, config), targets / config.network_bound,
+                      group_config, on_epoch)
+        losses.append(loss)
+    controller = SceneController(model.eval())
     with thread_count(train_config.threads):
         mae = validation_error(controller, seed=train_config.seed + 1)
-    return SceneTrainResult(controller, loss, mae, time.perf_counter() - started)
+    return SceneTrainResult(controller, float(np.mean(losses)), mae, time.perf_counter() - started)
 
 
 @torch.no_grad()
@@ -160,7 +214,13 @@ def validation_error(controller: SceneController, seed: int, samples: int = 20_0
     """Mean absolute error in px between the controller's moves and the targets, on fresh samples."""
     config = controller.config
     movers, anchors, relation, targets = make_dataset(samples, seed, config.delta_max)
-    predicted = controller.model(torch.from_numpy(encode(movers, anchors, relation, config))).double().numpy()
+    u = torch.from_numpy(encode(movers, anchors, relation, config))
+    predicted = np.zeros_like(targets)
+    for name in controller.model.nets:
+        rows = np.array([network_of(RELATIONS[index]) == name for index in relation])
+        if rows.any():
+            raw = controller.model.nets[name](u[torch.from_numpy(rows)]).double().numpy()
+            predicted[rows] = np.clip(raw, -config.delta_max, config.delta_max)
     return float(np.mean(np.abs(predicted - targets)))
 
 
@@ -176,7 +236,7 @@ def load_scene_controller(path: str | Path | None = None, expect_delta_max: floa
         if header["config"].get("kind") != KIND:
             raise ValueError("it is not a scene controller (train one with `nesyctl train --env scene`)")
         config = SceneControllerConfig(**header["config"])
-        model = DeltaController(config)
+        model = SceneNetworks(config)
         model.load_state_dict({name: torch.from_numpy(array) for name, array in arrays.items()})
     except (TypeError, KeyError, RuntimeError, ValueError) as error:
         first = str(error).strip().splitlines()[0]

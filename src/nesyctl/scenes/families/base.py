@@ -58,7 +58,8 @@ def nominal_run(scene: Scene, program: Program, delta_max: float) -> NominalRun:
         total += predicates.optimal_steps(step.relation, positions[mover], anchor, delta_max)
         distances.append(predicates.distance(step.relation, positions[mover], anchor))
         end = predicates.goal_point(step.relation, positions[mover], anchor)
-        if predicates.depth(step.relation, end, anchor) < c.MIN_GOAL_DEPTH_PX:
+        room = predicates.goal_point(step.relation, positions[mover], anchor, inset=c.MIN_GOAL_DEPTH_PX)
+        if predicates.depth(step.relation, room, anchor) < c.MIN_GOAL_DEPTH_PX - 1e-6:  # clipped by a wall
             return NominalRun(False, None, positions, f"step {index + 1}: its goal lies outside the workspace, "
                                                       "or only a sliver of it inside")
         positions = positions.copy()
