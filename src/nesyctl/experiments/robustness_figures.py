@@ -21,6 +21,7 @@ from nesyctl.experiments.robustness import Arm  # noqa: E402
 BAND_ALPHA = 0.15
 STYLES = ("-", "--", ":", "-.")
 RATE_LIMITS = (-0.02, 1.05)
+SYMLOG_SPAN = 20.0  # levels spanning more than this factor get a symlog x axis
 PANELS = (("success_rate", "success rate (Wilson 95 % band)"), ("steps_over_bound", "mean steps / optimal bound"),
           ("final_distance", "final normalized distance"))
 
@@ -34,7 +35,7 @@ def arm_figure(arm: Arm, points: list, folder: Path) -> Path:
         _lines(axes, arm, points)
     axes[0].set_ylim(*RATE_LIMITS)
     axes[-1].set_ylim(bottom=-0.02)
-    axes[-1].legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    axes[-1].legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.02, 1.0), handlelength=3.5)
     figure.suptitle(arm.title)
     return save(figure, folder / f"robustness_{arm.name}.png")
 
@@ -67,6 +68,11 @@ def _lines(axes, arm: Arm, points: list) -> None:
                 high = [p.ci95[1] for p in series]
                 axis.fill_between(x, low, high, color=colour(series[0].method), alpha=BAND_ALPHA)
             axis.set(xlabel=arm.x_label, ylabel=ylabel)
+    levels = sorted({float(p.x) for p in points if float(p.x) > 0})
+    if levels and levels[-1] / levels[0] > SYMLOG_SPAN:  # sigma 2 ... 160: spread the small levels out
+        for axis in axes:
+            axis.set_xscale("symlog", linthresh=levels[0])
+            axis.set_xticks([0.0, *levels], [f"{level:g}" for level in (0.0, *levels)])
     axes[1].axhline(1.0, color="black", linewidth=0.6, linestyle=":")
 
 
