@@ -82,6 +82,9 @@ class SceneControllerConfig:
     def network_bound(self) -> float:
         return self.delta_max * self.headroom
 
+    def as_dict(self) -> dict:
+        return asdict(self)
+
 
 @dataclass(frozen=True)
 class _NetworkShape:
@@ -90,9 +93,6 @@ class _NetworkShape:
     input_dim: int
     hidden_sizes: tuple[int, ...]
     delta_max: float
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 def encode(movers: np.ndarray, anchors: np.ndarray, relation_index: np.ndarray,
