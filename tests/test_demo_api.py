@@ -207,3 +207,24 @@ def test_positions_are_named_objects(demo_server):
     preview = get_json(demo_server, "/api/start?seed=0")
     assert [o["id"] for o in preview["objects"]] == ["red", "blue"]
     assert np.all([0 <= o[axis] <= 800 for o in preview["objects"] for axis in ("x", "y")])
+
+
+def test_the_scene_world_runs_the_instruction_of_its_preview(demo_server):
+    seed = 4
+    preview = get_json(demo_server, f"/api/start?seed={seed}&world=scene")
+    assert preview["world"] == "scene" and 2 <= len(preview["objects"]) <= 8
+    status, stream = run_episode_over_api(demo_server, {"instruction": preview["instruction"], "seed": seed,
+                                                        "world": "scene", "method": "llm+dl"})
+    assert status == 200
+    start, end = stream[0][1], stream[-1][1]
+    assert start["objects"] == preview["objects"]
+    assert start["goal"]["relation"] == preview["relation"]  # the model read the program the scene was drawn with
+    steps = [data for name, data in stream if name == "step"]
+    assert len(steps) == end["step"] >= 1 and end["success"] is True and end["status"].startswith("success")
+
+
+def test_the_scene_world_moves_nothing_for_a_missing_object(demo_server):
+    status, stream = run_episode_over_api(demo_server, {"instruction": "put the purple pyramid in the top left",
+                                                        "seed": 4, "world": "scene"})
+    assert status == 200 and [name for name, _ in stream] == ["start", "end"]
+    assert stream[0][1]["goal"]["relation"] == "none" and stream[-1][1]["status"].startswith("nothing moved")

@@ -25,8 +25,7 @@ def _kinds(text: str) -> tuple[str, ...]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from nesyctl.estimation import FILTERS
-    from nesyctl.llm.faults import FAULT_KINDS
-    from nesyctl.policies.llm_dl import ON_INVALID
+    from nesyctl.llm.faults import FAULT_KINDS, ON_INVALID
     from nesyctl.wrappers import OBSERVATIONS
 
     group = parser.add_argument_group("sensor, estimator and failing model (docs/robustness.md)")

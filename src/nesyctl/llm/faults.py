@@ -31,6 +31,7 @@ from nesyctl.llm.base import Backend, Request, Response
 from nesyctl.relations import RELATIONS, WORKSPACE_SIZE
 
 FAULT_KINDS: tuple[str, ...] = ("invalid_json", "timeout", "wrong_relation")
+ON_INVALID = ("hold", "keep_last")  # what an LLM+DL step does when the model's answer stays invalid
 TRUNCATED_REPLY = '{"relation": "ab'  # what an invalid_json fault answers
 
 

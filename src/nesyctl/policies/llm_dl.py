@@ -9,10 +9,10 @@ import numpy as np
 from nesyctl import relations as rel
 from nesyctl.controller import DeltaController
 from nesyctl.errors import BackendTimeoutError, ConfigError
+from nesyctl.llm.faults import ON_INVALID
 from nesyctl.policies.dl import ControllerPolicy
 
 REPLAN_MODES = ("every_step", "once", "on_stall")
-ON_INVALID = ("hold", "keep_last")  # what a step does when the model's answer stays invalid
 STALL_PX = 1e-6  # no progress towards the decided relation's goal: ask the model again
 
 
