@@ -10,7 +10,8 @@ ENV_ID = "nesyctl/PlanarRelation-v0"
 if ENV_ID not in registry:
     # No PassiveEnvChecker: after a reset that raised, Gymnasium 1.x's checker fails the next step with a
     # TypeError of its own. The env is checked by `check_env` in the tests instead.
+    # `gymnasium.make_vec` builds the numpy-vectorized twin from `vector_entry_point` (also its default mode).
     register(id=ENV_ID, entry_point="nesyctl.env:PlanarRelationEnv", max_episode_steps=DEFAULT_HORIZON,
-             disable_env_checker=True)
+             disable_env_checker=True, vector_entry_point="nesyctl.vector_env:PlanarRelationVectorEnv")
 
 __all__ = ["DEFAULT_DELTA_MAX", "DEFAULT_HORIZON", "ENV_ID", "__version__"]
