@@ -1,4 +1,4 @@
-"""The native vector env against SyncVectorEnv and the single env."""
+"""The native vector env against SyncVectorEnv and the single env, and batched DL-only evaluation."""
 
 import re
 import warnings
@@ -261,3 +261,65 @@ def test_sync_vector_env_of_make_env_copies_is_the_reference_used_above():
     built = SyncVectorEnv([make_env for _ in range(3)])
     assert_same(built.reset(seed=4), _sync(3).reset(seed=4), "reset")
 
+
+FLOAT_FIELDS = ("distances", "normalized_distances", "trajectory", "actions")
+
+
+@pytest.fixture(scope="module")
+def dl_rows():
+    """~50 sequential DL-only rows: every relation on the benchmark preset, and paper starts that are already
+    satisfied (0 steps) or infeasible (run to the horizon)."""
+    from nesyctl.policies import make_policy
+    from nesyctl.rollout import run_episode
+
+    policy = make_policy("dl")
+    cases = [("benchmark", seed, {"relation": rel.RELATIONS[seed % 4]}) for seed in range(40)]
+    cases += [("paper", seed, {"relation": "right_of", "instruction": f"phrasing {seed}"}) for seed in range(12)]
+    envs = {preset: make_env(preset) for preset in ("benchmark", "paper")}
+    rows = [run_episode(envs[preset], policy, seed=seed, options=options).as_dict()
+            for preset, seed, options in cases]
+    return policy.controller, cases, rows
+
+
+def _batched_rows(controller, cases, exact):
+    from nesyctl.vector_rollout import run_dl_episodes
+
+    rows = []
+    for preset in ("benchmark", "paper"):
+        mine = [(seed, options) for p, seed, options in cases if p == preset]
+        records = run_dl_episodes(controller, [seed for seed, _ in mine], [options for _, options in mine],
+                                  preset=preset, num_envs=8, exact=exact)
+        rows += [record.as_dict() for record in records]
+    return rows
+
+
+def test_batched_dl_evaluation_with_exact_forward_gives_the_sequential_rows_bit_for_bit(dl_rows):
+    controller, cases, expected = dl_rows
+    got = _batched_rows(controller, cases, exact=True)
+    assert len(got) == len(expected) == 52
+    assert any(row["steps"] == 0 for row in expected) and any(not row["feasible"] for row in expected)
+    for row, reference in zip(got, expected, strict=True):
+        assert {k: v for k, v in row.items() if k != "wall_ms"} == {k: v for k, v in reference.items()
+                                                                    if k != "wall_ms"}
+        assert type(row["optimal_steps"]) is type(reference["optimal_steps"])
+
+
+def test_batched_dl_evaluation_matches_the_sequential_rows_up_to_float32_rounding(dl_rows):
+    """One batched forward sums in another order than the one-row forward: every discrete field is the same and
+    every float within 1e-3 px (measured: under 1e-4)."""
+    controller, cases, expected = dl_rows
+    got = _batched_rows(controller, cases, exact=False)
+    for row, reference in zip(got, expected, strict=True):
+        same = {k for k in reference if k not in (*FLOAT_FIELDS, "wall_ms")}
+        assert {k: row[k] for k in same} == {k: reference[k] for k in same}
+        for key in FLOAT_FIELDS:
+            np.testing.assert_allclose(np.array(row[key]), np.array(reference[key]), rtol=0, atol=1e-3, err_msg=key)
+
+
+def test_batched_dl_evaluation_refuses_mismatched_options():
+    from nesyctl.controller import load_controller
+    from nesyctl.vector_rollout import run_dl_episodes
+
+    with pytest.raises(ConfigError, match="one per seed"):
+        run_dl_episodes(load_controller(), [1, 2, 3], [{"relation": "above"}] * 2)
+    assert run_dl_episodes(load_controller(), []) == []
