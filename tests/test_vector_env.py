@@ -164,6 +164,25 @@ def test_per_env_reset_options_give_each_env_the_single_env_episode():
     assert infos["optimal_steps"].dtype == object and infos["optimal_steps"][3] is None  # 790 + 50 > 800
 
 
+def test_start_geometry_on_goal_lines_and_walls_equals_the_single_envs():
+    """Starts exactly on a goal line, a hair either side, goal lines on the workspace's walls, and a distance
+    a hair above 3 steps (rel.optimal_steps' 1e-12 slack makes it 3)."""
+    states = []
+    for x_b in (0.0, 50.0, 50.000001, 400.0, 749.999999, 750.0, 800.0):
+        for offset in (-50.0, -1e-9, 0.0, 1e-9, 50.0, 123.4):
+            red = float(np.clip(x_b + rel.MARGIN_PX + offset, 0.0, rel.WORKSPACE_SIZE))
+            states.append([red, red, x_b, x_b])
+    relations = [rel.RELATIONS[i % 4] for i in range(len(states))]
+    states.append([149.99999999999994, 0.0, 400.0, 400.0])  # right_of: d = 300.00000000000006
+    relations.append("right_of")
+    native = _native(len(states), preset="paper")
+    observations, infos = native.reset(seed=0, options={"relation": relations, "state": states})
+    for i, (state, relation) in enumerate(zip(states, relations, strict=True)):
+        observation, info = make_env("paper").reset(seed=i, options={"relation": relation, "state": state})
+        _assert_row((observations, infos), (observation, info), i, f"{relation} {state}")
+    assert infos["optimal_steps"][-1] == 3 and infos["distance"][-1] > 300.0
+
+
 def test_seeds_lists_none_and_determinism():
     native = _native(3)
     first = native.reset(seed=[5, None, 9])

@@ -155,7 +155,7 @@ class PlanarRelationVectorEnv(VectorEnv):
         if self.render_mode == "rgb_array":
             for i in np.flatnonzero(~pending):
                 self._paths[i].append(self._state[i, :2].copy())
-        _, terminated = self._distance_and_success()
+        _, terminated, _ = self._geometry(self._rows)
         truncated = (np.zeros(self.num_envs, dtype=bool) if self.max_episode_steps is None
                      else self._elapsed >= self.max_episode_steps)
         rewards = np.where(terminated, 0.0, -1.0)
@@ -243,46 +243,55 @@ class PlanarRelationVectorEnv(VectorEnv):
 
     def _reset_envs(self, ids: np.ndarray, seeds: list[Any], checked: list[tuple[dict[str, Any], Any]]) -> None:
         """Start new episodes in envs `ids`, drawing from each env's generator exactly as the single env does."""
+        unplaced = []
         for i, seed, (options, given_state) in zip(ids, seeds, checked, strict=True):
             if seed is not None or self._generators[i] is None:
                 self._generators[i], self._seeds[i] = seeding.np_random(None if seed is None else int(seed))
-            generator = self._generators[i]
-            drawn = rel.RELATIONS[int(generator.integers(len(rel.RELATIONS)))]
+            drawn = rel.RELATIONS[int(self._generators[i].integers(len(rel.RELATIONS)))]
             relation = options.get("relation") or drawn
-            state = given_state if given_state is not None else self._start_state(generator, relation)
-            self._state[i] = state
             self._relation[i] = rel.relation_index(relation)
             self._instruction[i] = str(options.get("instruction") or rel.CANONICAL_INSTRUCTIONS[relation])
-            self._initial_distance[i] = rel.distance_to_goal(state, relation, self.margin)
-            self._feasible[i] = rel.is_feasible(state, relation, self.margin, self.size)
-            self._initially_satisfied[i] = rel.goal_satisfied(state, relation, self.margin)
-            optimal = rel.optimal_steps(state, relation, self.delta_max, self.margin, self.size)
-            self._optimal_steps[i] = 0 if optimal is None else optimal
-            self._paths[i] = [state[:2].copy()] if self.render_mode == "rgb_array" else []
+            if given_state is None:
+                unplaced.append(i)
+            else:
+                self._state[i] = given_state
+        self._sample_starts(np.array(unplaced, dtype=np.int64))
+        distance, satisfied, feasible = self._geometry(ids)
+        self._initial_distance[ids], self._initially_satisfied[ids], self._feasible[ids] = distance, satisfied, feasible
+        # rel.optimal_steps: ceil(d / delta_max), 0 if the goal holds; 0 here too where infeasible (reported None)
+        steps = np.ceil(distance / self.delta_max - 1e-12)
+        self._optimal_steps[ids] = np.where(feasible & (distance > 0.0), steps, 0.0).astype(np.int64)
         self._elapsed[ids] = 0
+        if self.render_mode == "rgb_array":
+            for i in ids:
+                self._paths[i] = [self._state[i, :2].copy()]
 
-    def _start_state(self, generator: np.random.Generator, relation: str) -> np.ndarray:
+    def _sample_starts(self, ids: np.ndarray) -> None:
+        """The single env's start sampler for envs `ids`: redraw (benchmark preset) until feasible and unsatisfied."""
         for _ in range(_MAX_REJECTIONS):
-            state = generator.uniform(0.0, self.size, size=4)
-            if self.preset == "paper" or (
-                rel.is_feasible(state, relation, self.margin, self.size)
-                and not rel.goal_satisfied(state, relation, self.margin)
-            ):
-                return state
+            if len(ids) == 0:
+                return
+            self._state[ids] = [self._generators[i].uniform(0.0, self.size, size=4) for i in ids]
+            if self.preset == "paper":
+                return
+            _, satisfied, feasible = self._geometry(ids)
+            ids = ids[satisfied | ~feasible]
         raise RuntimeError("benchmark start sampler found no feasible, unsatisfied start")  # pragma: no cover
 
-    def _distance_and_success(self) -> tuple[np.ndarray, np.ndarray]:
-        """d(s, T) (paper Eq. 29) and G(s, T) (Eq. 4) of every env, with the arithmetic of `relations`."""
-        axis, sign = _AXIS[self._relation], _SIGN[self._relation]
-        line = self._state[self._rows, 2 + axis] + sign * self.margin  # rel.goal_line
-        red = self._state[self._rows, axis]
+    def _geometry(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """d(s, T) (paper Eq. 29), G(s, T) (Eq. 4) and feasibility of envs `rows`, with the arithmetic of
+        `relations` (goal_line, distance_to_goal, goal_satisfied, is_feasible), so the values are the same."""
+        axis, sign = _AXIS[self._relation[rows]], _SIGN[self._relation[rows]]
+        line = self._state[rows, 2 + axis] + sign * self.margin
+        red = self._state[rows, axis]
         gap = sign * (line - red)
-        distance = np.where(gap > 0.0, gap, 0.0)  # max(0.0, gap), as rel.distance_to_goal
-        return distance, sign * (red - line) >= 0.0
+        distance = np.where(gap > 0.0, gap, 0.0)  # max(0.0, gap)
+        feasible = np.where(sign > 0.0, line <= self.size, line >= 0.0)
+        return distance, sign * (red - line) >= 0.0, feasible
 
     def _infos(self, mask: np.ndarray | None) -> dict[str, Any]:
         """The single env's info of every env (mask None) or of the masked ones, as SyncVectorEnv batches it."""
-        distance, success = self._distance_and_success()
+        distance, success, _ = self._geometry(self._rows)
         infeasible = ~self._feasible if mask is None else ~self._feasible & mask
         optimal_steps: np.ndarray = self._optimal_steps.copy()
         if infeasible.any():
