@@ -325,7 +325,7 @@ def test_batched_dl_evaluation_with_exact_forward_gives_the_sequential_rows_bit_
 
 def test_batched_dl_evaluation_matches_the_sequential_rows_up_to_float32_rounding(dl_rows):
     """One batched forward sums in another order than the one-row forward: every discrete field is the same and
-    every float within 1e-3 px (measured: under 1e-4)."""
+    every float within 1e-3 px (measured: at most 1.4e-4 px over 4,000 episodes)."""
     controller, cases, expected = dl_rows
     got = _batched_rows(controller, cases, exact=False)
     for row, reference in zip(got, expected, strict=True):
