@@ -144,3 +144,18 @@ def test_closing_the_tab_stops_its_episode(browser, demo_server):
         assert time.monotonic() < deadline, health
         time.sleep(0.05)
     assert health["finished"] == before["finished"] and health["active_episodes"] == 0
+
+
+def test_the_scene_world_suggests_an_instruction_and_runs_it(browser, demo_server):
+    page, _ = open_page(browser, demo_server, 4)
+    page.get_by_label("World").select_option("scene")  # a new start of the same seed in the scene world
+    page.wait_for_function("document.querySelector('#positions tbody tr')"  # drawn, and with scene ids (red_star)
+                           " && !document.querySelector('#positions tr[data-object=red]')")
+    preview = get_json(demo_server, "/api/start?seed=4&world=scene")
+    assert page.get_by_label("Instruction").input_value() == preview["instruction"]  # the scene's own goal, in words
+    page.get_by_role("button", name="Run").click()
+    status = page.get_by_role("status")
+    status.filter(has_text=re.compile(r"^(success in|not reached in|nothing moved)")).wait_for(
+        timeout=EPISODE_TIMEOUT_MS)
+    assert status.text_content().startswith("success in"), status.text_content()
+    assert page.locator("#positions tbody tr").count() == len(preview["objects"])

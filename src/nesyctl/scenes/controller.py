@@ -19,7 +19,8 @@ a; its L-inf nearest point (3 px inside) is q = (324.3, 324.3), so the target is
 three steps in all - the optimal bound ceil(222.2 / 100) = 3.
 
 Samples: relations uniform; for shifts the anchor is near the mover (a shift starts where the object stands),
-for ``in`` it is one of the 9 region centres; ``near_goal_fraction`` of the samples put the mover within 1.5
+for ``in`` it is one of the 9 region centres, for ``away_from`` mostly within 350 px of the mover (where the
+relation does not hold yet, walls and corners included); ``near_goal_fraction`` of the samples put the mover within 1.5
 delta_max of its goal point, where one px of error costs a whole step.
 """
 
@@ -50,6 +51,9 @@ _IN_INDEX = predicates.relation_index(IN_REGION)
 # the disc relations are harder to fit than the sides: they get more samples
 RELATION_WEIGHTS = {"next_to": 1.5, IN_REGION: 1.5}
 SHIFT_START_SHARE = 0.25  # shift samples drawn at their step's start, where most shifts are decided in one move
+_AWAY_INDEX = predicates.relation_index("away_from")
+AWAY_CLOSE_SHARE = 0.8  # away_from samples with the anchor within reach (farther, the relation already holds)
+AWAY_CLOSE_REACH = c.AWAY_FROM_MIN_PX + 50.0
 
 
 @dataclass
@@ -163,6 +167,10 @@ def make_dataset(n: int, seed: int, delta_max: float, near_goal_fraction: float 
     regions = relation == _IN_INDEX
     centres = np.array(list(REGIONS.values()))
     anchors[regions] = centres[rng.integers(len(centres), size=int(regions.sum()))]
+    away = np.flatnonzero(relation == _AWAY_INDEX)  # none in the shared network's samples: its stream is unchanged
+    close = away[rng.random(len(away)) < AWAY_CLOSE_SHARE]
+    angle, reach = rng.uniform(0.0, 2 * np.pi, len(close)), rng.uniform(0.0, AWAY_CLOSE_REACH, len(close))
+    anchors[close] = np.clip(movers[close] + reach[:, None] * np.stack([np.cos(angle), np.sin(angle)], 1), 0.0, size)
     near = (rng.random(n) < near_goal_fraction) & ~starting
     goals = predicates.goal_points(relation, movers, anchors)
     offsets = rng.uniform(-1.5, 1.5, size=(n, 2)) * delta_max
