@@ -3,7 +3,9 @@ description programs and their grounding, the generator."""
 
 from __future__ import annotations
 
+import json
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -185,3 +187,9 @@ def test_bad_reset_options_are_clear_errors(options, message):
     with pytest.raises(ConfigError, match=message):
         env.reset(seed=0, options=options)
     env.reset(seed=0)  # and the env stays usable
+
+
+def test_the_scene_eval_file_is_exactly_reproducible():
+    path = Path(__file__).resolve().parents[1] / "data" / "scene_eval.jsonl"
+    on_disk = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+    assert on_disk == generate(650, seed=2024, split="eval")  # the command in data/README.md

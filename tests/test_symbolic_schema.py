@@ -100,6 +100,14 @@ def test_normalizer_repairs_slips_but_not_real_words():
     assert normalizer("Arrange the red counter") == "arrange the red counter"  # unknown but no slip
 
 
+def test_a_misspelt_marker_colour_is_the_colour_and_never_another_word():
+    normalizer = Normalizer()
+    assert normalizer("Put rde higher than the buue one") == "put red higher than the blue one"
+    assert normalizer("red left of the ble pawn, bkue stays") == "red left of the blue pawn, blue stays"
+    for word in ("rad", "rod", "bed", "glue", "blur", "blues", "bleed"):  # words, or too far from a colour
+        assert normalizer(f"move {word} left") == f"move {word} left"
+
+
 def test_retrieval_prefers_the_example_with_the_same_relation_words():
     examples = [Example(f"move the red {noun} to the {side} of the blue {noun}", f"{side}_of")
                 for noun in ("cube", "ball", "disc") for side in ("left", "right")]

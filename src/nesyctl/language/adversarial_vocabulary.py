@@ -136,7 +136,7 @@ UNSUPPORTED_PHRASES = _pool(
 UNSUPPORTED_CARRIERS = _pool(
     "{verb} {red} {where}|Can you {verb} {red} {where}?|{red} goes {where}|Put {red} {where}|"
     "Stack {red} on {blue}|Swap {red} and {blue}|Rotate {red} around {blue}|{verb} {red} to the left|"
-    "{verb} {red} up|{verb} {red} to the corner|Move {red} away|Stack {red} on top of {blue}|"
+    "{verb} {red} up|{verb} {red} to the corner|Move {red} away|"
     "Line {red} up with {blue}|Align {red} with {blue}|Put {red} and {blue} side by side|"
     "{verb} {red} so it touches {blue}|Put {red} exactly where {blue} is",
     "I want {red} {where}|Let {red} sit {where}|Circle {red} around {blue}|Exchange {red} with {blue}|"

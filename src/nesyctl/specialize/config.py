@@ -18,7 +18,7 @@ class SpecializeConfig:
     task: str = "relation"
 
     examples: int = 6000  # generated bank instructions of the original categories (canonical ... unknown)
-    hardening_examples: int = 4500  # and of the hardening ones (negation, question, injection ...)
+    hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...)
     steps: int = 480
     batch_size: int = 8
     learning_rate: float = 5e-4
