@@ -48,7 +48,8 @@ GEMMA3_270M_NESY = EmbeddedModel(
     task_adapters=(("program", "gemma3-270m-nesy-program.gguf"),))
 EMBEDDED_MODELS = {model.name: model for model in (GEMMA3_270M_NESY, SMOLLM2, GEMMA3_270M)}
 ADAPTER_DIR = Path(__file__).parent / "adapters"
-ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "45326e34e1b7326995368b343267a9ac02e3ad8cfa6fc7d00defcb7bbbcfd767"}
+ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "45326e34e1b7326995368b343267a9ac02e3ad8cfa6fc7d00defcb7bbbcfd767",
+                  "gemma3-270m-nesy-program.gguf": "1a88d6a3e94688321d4279fe7f85cfd986bb35696be005f9089cf0fbc9293313"}
 
 SMOLLM2_FILE = "SmolLM2-135M-Instruct.Q4_1.gguf"
 SMOLLM2_SHA256 = "b179c9523d0e6a0f98a330c7562b682750a6f8c8c15e5bc70ea373728110db53"
