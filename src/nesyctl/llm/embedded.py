@@ -48,7 +48,7 @@ GEMMA3_270M_NESY = EmbeddedModel(
     task_adapters=(("program", "gemma3-270m-nesy-program.gguf"),))
 EMBEDDED_MODELS = {model.name: model for model in (GEMMA3_270M_NESY, SMOLLM2, GEMMA3_270M)}
 ADAPTER_DIR = Path(__file__).parent / "adapters"
-ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "45326e34e1b7326995368b343267a9ac02e3ad8cfa6fc7d00defcb7bbbcfd767",
+ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "2d259bc720e3b92f727ac1366a8c25a904a9fd2d47c6ff3229d4ce2a7ef97abe",
                   "gemma3-270m-nesy-program.gguf": "1a88d6a3e94688321d4279fe7f85cfd986bb35696be005f9089cf0fbc9293313"}
 
 SMOLLM2_FILE = "SmolLM2-135M-Instruct.Q4_1.gguf"
