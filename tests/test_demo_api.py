@@ -220,7 +220,8 @@ def test_the_scene_world_runs_the_instruction_of_its_preview(demo_server):
     assert start["objects"] == preview["objects"]
     assert start["goal"]["relation"] == preview["relation"]  # the model read the program the scene was drawn with
     steps = [data for name, data in stream if name == "step"]
-    assert len(steps) == end["step"] >= 1 and end["success"] is True and end["status"].startswith("success")
+    assert [s["step"] for s in steps] == list(range(1, len(steps) + 1)) and steps
+    assert end["success"] is True and end["status"].startswith("success") and end["steps"] == len(steps)
 
 
 def test_the_scene_world_moves_nothing_for_a_missing_object(demo_server):
