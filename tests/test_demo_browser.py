@@ -88,7 +88,7 @@ def test_typing_an_instruction_and_pressing_run_reaches_the_goal(browser, demo_s
 
 
 def test_enter_runs_and_the_first_frame_comes_quickly(browser, demo_server, capsys):
-    instruction, seed = "red goes east of blue", 35
+    instruction, seed = "move red east of blue", 35
     outcome, positions = expected_episode(instruction, seed)
     page, _ = open_page(browser, demo_server, seed)
     field = page.get_by_label("Instruction")
@@ -107,7 +107,7 @@ def test_enter_runs_and_the_first_frame_comes_quickly(browser, demo_server, caps
 
 def test_four_pages_at_once_each_get_their_own_outcome(browser, demo_server):
     cases = [("put the red marker under the blue one", 3), ("move the red marker above the blue one", 25),
-             ("red goes east of blue", 35), ("put red to the left of the blue marker", 1)]
+             ("move red east of blue", 35), ("put red to the left of the blue marker", 1)]
     expected = [expected_episode(instruction, seed) for instruction, seed in cases]
     pages = [open_page(browser, demo_server, seed)[0] for _, seed in cases]
     for page, (instruction, _) in zip(pages, cases, strict=True):

@@ -129,10 +129,17 @@ def test_a_different_config_in_the_same_out_is_refused_in_one_line(dl_sweep):
 
 
 @pytest.mark.slow
-def test_unloadable_and_unreachable_models_fail_only_their_cells(tmp_path):
+def test_a_missing_model_file_is_refused_before_any_episode_runs(tmp_path):
     missing = f"gguf:{tmp_path / 'no-such-model.gguf'}"
+    result = cli("reproduce", "--methods", "dl,llm+dl", "--models", missing, "--tasks", "right_of",
+                 "--episodes", "2", "--out", str(tmp_path / "sweep"), check=False)
+    assert result.returncode == 2 and "does not exist" in result.stderr and len(result.stderr.splitlines()) == 1
+    assert not (tmp_path / "sweep").exists() or not ResultStore(tmp_path / "sweep").records()
+
+
+def test_an_unreachable_server_fails_only_its_cells(tmp_path):
     unreachable = "openai:http://127.0.0.1:9/v1#nothing-listens"  # port 9 (discard): connection refused
-    result = cli("reproduce", "--methods", "dl,llm+dl", "--models", f"{missing},{unreachable}",
+    result = cli("reproduce", "--methods", "dl,llm+dl", "--models", unreachable,
                  "--tasks", "right_of,below", "--episodes", "2", "--out", str(tmp_path / "sweep"),
                  check=False)
     assert result.returncode == 1, result.stderr
@@ -140,8 +147,6 @@ def test_unloadable_and_unreachable_models_fail_only_their_cells(tmp_path):
     assert {(row["method"], row["model"]) for row in store.records()} == {("dl", NO_MODEL)}
     assert len(store.records()) == 2 * 2
     errors = json.loads("[" + ",".join((tmp_path / "sweep" / ERRORS).read_text().splitlines()) + "]")
-    assert {(e["model"], e["relation"]) for e in errors} == {(m, r) for m in (missing, unreachable)
-                                                            for r in ("right_of", "below")}
-    assert {e["stage"] for e in errors if e["model"] == missing} == {"load"}
+    assert {(e["model"], e["relation"]) for e in errors} == {(unreachable, r) for r in ("right_of", "below")}
     report = (tmp_path / "sweep" / "report" / "report.md").read_text()
     assert "nothing-listens" in report and "0 of 2 episodes" in report

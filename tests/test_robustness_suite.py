@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -95,7 +96,7 @@ def test_llm_cells_with_faults_filters_and_pixels_then_the_report(tmp_path):
     assert pixels and all(row["reading_error_px"] < 3.0 for row in pixels)
     assert json.loads((tmp_path / MANIFEST).read_text())["suite"] == "robustness"
     report = cli("report", str(tmp_path))
-    assert "tables and" in report.stdout
+    assert re.search(r"\d+ tables, \d+ figures and \d+ animations", report.stdout), report.stdout
     text = (tmp_path / "report" / "report.md").read_text()
     for arm in arms(config):
         assert f"## {arm.title}" in text and (tmp_path / "report" / f"robustness_{arm.name}.png").exists()

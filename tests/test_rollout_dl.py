@@ -71,7 +71,7 @@ def test_cli_run_dl_prints_the_documented_json():
     ("args", "message"),
     [(["run", "--method", "telepathy"], "invalid choice"), (["run", "--episodes", "0"], "--episodes"),
      (["run", "--method", "dl", "--checkpoint", "/nonexistent.npz"], "checkpoint not found"),
-     (["run", "--method", "dl", "--delta-max", "-5"], "delta_max"),
+     (["run", "--method", "dl", "--delta-max", "-5"], "--delta-max"),
      (["train", "--hidden", "wide"], "--hidden")],
 )
 def test_cli_bad_arguments_end_in_one_clear_line(args, message):
