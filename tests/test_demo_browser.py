@@ -149,8 +149,8 @@ def test_closing_the_tab_stops_its_episode(browser, demo_server):
 def test_the_scene_world_suggests_an_instruction_and_runs_it(browser, demo_server):
     page, _ = open_page(browser, demo_server, 4)
     page.get_by_label("World").select_option("scene")  # a new start of the same seed in the scene world
-    page.wait_for_function("document.querySelector('#positions tbody tr')"  # drawn, and with scene ids (red_star)
-                           " && !document.querySelector('#positions tr[data-object=red]')")
+    page.locator("#positions tr[data-object='red']").wait_for(state="detached")  # scene ids are red_star ...
+    page.locator("#positions tbody tr").first.wait_for()  # (no JavaScript from the test: the page's CSP forbids eval)
     preview = get_json(demo_server, "/api/start?seed=4&world=scene")
     assert page.get_by_label("Instruction").input_value() == preview["instruction"]  # the scene's own goal, in words
     page.get_by_role("button", name="Run").click()
