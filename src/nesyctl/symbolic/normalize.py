@@ -42,26 +42,20 @@ SHADES = {
 }
 
 
-@functools.lru_cache(maxsize=1)
-def marker_slips() -> dict[str, str]:
-    """Words one edit from a marker colour ("ble", "bkue", "buue", "rde", "rred") that are no English word, with
-    the colour's first letter: the colour itself, so that a misspelt colour never reads as one the board lacks
-    (the model then rightly answers ``none``). "red" is too short to lose or change a letter safely ("rad")."""
-    letters = "abcdefghijklmnopqrstuvwxyz"
-    slips: dict[str, str] = {}
-    for colour in MARKER_COLOURS:
-        splits = [(colour[:i], colour[i:]) for i in range(len(colour) + 1)]
-        edits = {a + b[1] + b[0] + b[2:] for a, b in splits if len(b) > 1}  # swaps
-        edits |= {a + letter + b for a, b in splits for letter in letters}  # insertions
-        if len(colour) > 3:
-            edits |= {a + b[1:] for a, b in splits if b}  # deletions
-            edits |= {a + letter + b[1:] for a, b in splits if b for letter in letters}  # substitutions
-        slips.update({word: colour for word in edits if word != colour and word[0] == colour[0]})
-    english = english_words()
-    return {word: colour for word, colour in slips.items() if word not in english and word not in NEGATIONS}
-
-
 MARKER_COLOURS = ("red", "blue")
+
+
+def marker_slip(word: str) -> str | None:
+    """The marker colour that an unknown word is one edit from, with the colour's first letter ("ble", "bkue",
+    "buue", "rde", "rred"), so that a misspelt colour never reads as one the board lacks (the model would then
+    rightly answer ``none``). "red" is too short to lose or change a letter safely ("rad"): only a swap or an
+    added letter counts for it."""
+    for colour in MARKER_COLOURS:
+        if word[0] != colour[0] or edit_distance(word, colour, 1) != 1:
+            continue
+        if len(colour) > 3 or len(word) > len(colour) or sorted(word) == sorted(colour):
+            return colour
+    return None
 
 
 def edit_distance(first: str, second: str, limit: int) -> int:
@@ -132,13 +126,11 @@ class Normalizer:
         """The target word that ``word`` is a slip of, if ``word`` is unknown; otherwise ``word`` itself."""
         if word in SHADES:
             return SHADES[word]
-        if word in marker_slips():
-            return marker_slips()[word]
         if (word in self.vocabulary or word in NEGATIONS or word.isdigit() or "'" in word
                 or len(word) < MIN_REPAIR_LENGTH - 1):
             return word
         if word not in self._cache:
-            self._cache[word] = word if word in english_words() else self._closest(word)
+            self._cache[word] = word if word in english_words() else marker_slip(word) or self._closest(word)
         return self._cache[word]
 
     def _closest(self, word: str) -> str:
