@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from killing import kill_after_rows
 
 from nesyctl.experiments.grid import NO_MODEL, SweepConfig, record_key
 from nesyctl.experiments.runner import run_sweep
@@ -94,18 +93,9 @@ def test_kill_minus_nine_then_resume_equals_an_uninterrupted_run(tmp_path):
     cli("reproduce", *options, "--out", str(reference))
 
     command = [sys.executable, "-m", "nesyctl", "reproduce", *options, "--out", str(resumed)]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                               env={**os.environ, "PYTHONPATH": str(SRC)})
-    deadline = time.monotonic() + SUBPROCESS_TIMEOUT_S
     results = resumed / RESULTS
-    while time.monotonic() < deadline and process.poll() is None:
-        if results.exists() and results.read_text().count("\n") >= KILL_AFTER_ROWS:
-            break
-        time.sleep(POLL_S)
-    assert process.poll() is None, "the sweep finished before it could be killed; raise --episodes"
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait()
-    killed_rows = results.read_text().count("\n")
+    killed_rows = kill_after_rows(command, results, KILL_AFTER_ROWS, {**os.environ, "PYTHONPATH": str(SRC)},
+                                  SUBPROCESS_TIMEOUT_S)
     assert KILL_AFTER_ROWS <= killed_rows < 2 * 4 * 20
     with results.open("a") as handle:  # the half-written line a kill during a write would leave
         handle.write('{"method": "dl", "model": "-", "rel')

@@ -77,6 +77,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="results folder (default runs/reproduce-<preset>-<phrasing>[-quick])")
     parser.add_argument("--quick", action="store_true",
                         help=f"smoke run: {QUICK_EPISODES} episodes per cell unless --episodes is given")
+    parser.add_argument("--lockstep", type=checks.positive_int, default=None, metavar="N",
+                        help="LLM-method episodes played side by side, their model calls batched (default "
+                             "32; 1: one at a time, the order of the original runner; the paper suite)")
+    parser.add_argument("--executor", choices=("local", "ray"), default="local",
+                        help="'local' (default: this process) or 'ray' (cells as Ray tasks, one actor per "
+                             "model; pip install 'nesyctl[ray]'); the paper suite")
+    parser.add_argument("--address", default=None,
+                        help="with --executor ray: a running cluster's address (default: a new local one)")
     parser.add_argument("--no-report", action="store_true", help="skip writing DIR/report/ at the end")
     parser.set_defaults(func=handler)
 
@@ -108,7 +116,11 @@ def handler(args: argparse.Namespace) -> int:
     for spec in config.models:  # an unknown or missing model fails now, not after the rest of the grid
         check_spec(spec)
     out = checks.writable_folder(args.out or default_out(args))
-    outcome = run_sweep(config, out, command_line=["nesyctl", *sys.argv[1:]], progress_stream=sys.stderr)
+    if args.address and args.executor != "ray":
+        raise ConfigError("--address names a Ray cluster; add --executor ray")
+    lockstep = {} if args.lockstep is None else {"lockstep": args.lockstep}
+    outcome = run_sweep(config, out, command_line=["nesyctl", *sys.argv[1:]], progress_stream=sys.stderr,
+                        executor=args.executor, address=args.address, **lockstep)
     print(f"{outcome.ran} episodes run, {outcome.skipped} already saved, {len(outcome.failed_cells)} cells "
           f"failed, {outcome.elapsed_s:.1f} s; results in {out}")
     if not args.no_report:

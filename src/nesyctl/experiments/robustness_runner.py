@@ -25,6 +25,7 @@ from typing import Any
 from nesyctl.errors import CheckpointError, NesyctlError
 from nesyctl.experiments import provenance
 from nesyctl.experiments.grid import NO_MODEL
+from nesyctl.experiments.playing import describe_model
 from nesyctl.experiments.progress import Progress
 from nesyctl.experiments.robustness import (
     LLM_METHODS,
@@ -35,7 +36,7 @@ from nesyctl.experiments.robustness import (
     grows,
     robustness_key,
 )
-from nesyctl.experiments.runner import RunLog, SweepOutcome, describe_model
+from nesyctl.experiments.runner import RunLog, SweepOutcome
 from nesyctl.experiments.store import ResultStore, open_store
 
 

@@ -28,7 +28,7 @@ from typing import Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
-from nesyctl.errors import ConfigError
+from nesyctl.errors import ConfigError, NesyctlError
 
 DEFAULT_MAX_TOKENS = 64
 _HASH_BLOCK_BYTES = 1 << 20
@@ -130,6 +130,20 @@ class Backend(ABC):
     @abstractmethod
     def execute(self, request: Request) -> Response:
         """Run one request and return the model's answer."""
+
+    def execute_batch(self, requests: Sequence[Request]) -> list[Response | NesyctlError]:
+        """Run independent requests; a request that fails gives its error in its place (as
+        ``asyncio.gather(..., return_exceptions=True)`` does). This default runs them one by one; a backend
+        that can share work between requests (llama.cpp's multi-sequence batches, concurrent HTTP) overrides
+        it. Every backend answers a batch as it would answer each request alone, up to the last bits of a logit.
+        """
+        results: list[Response | NesyctlError] = []
+        for request in requests:
+            try:
+                results.append(self.execute(request))
+            except NesyctlError as error:
+                results.append(error)
+        return results
 
     def describe(self) -> dict[str, Any]:
         """Identity of the model for a run manifest: spec, model name, file and checksum, server address."""

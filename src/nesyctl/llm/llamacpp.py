@@ -25,10 +25,11 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-from nesyctl.errors import ConfigError, ModelNotFoundError
+from nesyctl.errors import ConfigError, ModelNotFoundError, NesyctlError
 from nesyctl.llm.base import Backend, Options, Request, Response, file_sha256, longest_common_prefix
 from nesyctl.llm.gguf_check import SPECIALIZATION_KEY, check_lora_adapter
 from nesyctl.llm.grammars import ROOT_RULE, schema_gbnf
+from nesyctl.llm.llamacpp_batch import BatchDecoder
 from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context
 from nesyctl.llm.preflight import ensure_runs
 from nesyctl.llm.templates import ChatRenderer
@@ -74,6 +75,7 @@ class _LoadedModel:
 
     llm: Any
     scorer: ChoiceScorer
+    batch: BatchDecoder
     specialization: str | None = None  # the prompt format a LoRA adapter was trained on (its metadata)
     lock: threading.Lock = field(default_factory=threading.Lock)
     checked_grammars: set[str] = field(default_factory=set)
@@ -114,7 +116,8 @@ def load_model(path: Path, options: LlamaCppOptions, label: str | None = None) -
                 what = f"LoRA adapter {lora} on " if lora and "LoRA" in str(error) else ""
                 raise ModelNotFoundError(f"cannot load {what}GGUF model {path}: {error}") from None
             specialization = adapter_metadata.get(SPECIALIZATION_KEY)
-            _MODELS[key] = _LoadedModel(llm=llm, scorer=ChoiceScorer(llm, llama_cpp),
+            scorer = ChoiceScorer(llm, llama_cpp)
+            _MODELS[key] = _LoadedModel(llm=llm, scorer=scorer, batch=BatchDecoder(llm, llama_cpp, scorer),
                                         specialization=specialization if isinstance(specialization, str) else None)
         return _MODELS[key]
 
@@ -145,6 +148,7 @@ class LlamaCppBackend(Backend):
     supports_grammar = True
     supports_scoring = True
     options_class = LlamaCppOptions
+    batch_scoring = False  # execute_batch scores one by one (see there); True: first-token scorings batched
 
     def __init__(self, spec: str, path: str | Path, options: LlamaCppOptions, model_name: str | None = None,
                  expected_sha256: str | None = None) -> None:
@@ -168,7 +172,7 @@ class LlamaCppBackend(Backend):
     # ---- the one method --------------------------------------------------------------------------------
 
     def execute(self, request: Request) -> Response:
-        text = request.prompt if request.prompt is not None else self.renderer.render(request.messages or [])
+        text = self._text(request)
         with self.loaded.lock, self.timer() as clock:
             tokens = self._tokenize(text)
             if request.choices is not None:
@@ -178,6 +182,82 @@ class LlamaCppBackend(Backend):
         response.latency_ms = clock["ms"]
         response.prompt_tokens = len(tokens)
         return response
+
+    def execute_batch(self, requests: Sequence[Request]) -> list[Response | NesyctlError]:
+        """Greedy generations that share a constraint in one multi-sequence batch (:mod:`nesyctl.llm.llamacpp_batch`;
+        each response's latency is the batch's wall time); anything else one by one.
+
+        Scoring stays one by one unless ``batch_scoring``: it is all prompt evaluation, which a CPU computes at
+        the same rate in any batch, while one by one reuses the warm prefix of the previous prompt (measured on
+        20 LLM+DL decisions: 1.1x faster batched with the default model's short prompts, 0.7x with a few-shot
+        prompt), and answers exactly as :meth:`execute` does."""
+        results: dict[int, Response | NesyctlError] = {}
+        alone: list[int] = []
+        with self.loaded.lock, self.timer() as clock:
+            scoring, generation = [], {}
+            for index, request in enumerate(requests):
+                try:
+                    text = self._text(request)
+                    tokens = self._tokenize(text)
+                    if request.choices is not None:
+                        first = self._first_token_scoring(text, tokens, request.choices) if self.batch_scoring else None
+                        (scoring.append((index, tokens, *first)) if first else alone.append(index))
+                    elif request.temperature == 0.0:
+                        self._check_fits(len(tokens) + 1)
+                        key = (self._constraint(request), request.max_tokens, request.stop)
+                        generation.setdefault(key, []).append((index, tokens))
+                    else:
+                        alone.append(index)
+                except NesyctlError as error:
+                    results[index] = error
+            if scoring:
+                rows = self.loaded.batch.next_token_logprobs([prefix for _, _, prefix, _ in scoring])
+                for (index, tokens, _, firsts), logprobs in zip(scoring, rows, strict=True):
+                    scores = {choice: float(logprobs[token]) for choice, token in firsts.items()}
+                    results[index] = Response(text=max(scores, key=scores.__getitem__), choice_logprobs=scores,
+                                              finish_reason="scored", prompt_tokens=len(tokens))
+            for (gbnf, max_tokens, stop), items in generation.items():
+                budget = min(max_tokens, self.loaded.llm.n_ctx() - max(len(tokens) for _, tokens in items))
+                outputs = self.loaded.batch.generate([tokens for _, tokens in items], gbnf, budget, stop)
+                for (index, tokens), output in zip(items, outputs, strict=True):
+                    results[index] = Response(text=output.text, finish_reason=output.finish_reason,
+                                              prompt_tokens=len(tokens))
+        for response in results.values():
+            if isinstance(response, Response):
+                response.latency_ms = clock["ms"]
+        for index, outcome in zip(alone, super().execute_batch([requests[i] for i in alone]), strict=True):
+            results[index] = outcome
+        return [results[index] for index in range(len(requests))]
+
+    def _first_token_scoring(self, text: str, tokens: list[int],
+                             choices: Sequence[str]) -> tuple[list[int], dict[str, int]] | None:
+        """(prefix, first token of each choice) when the choices can be told apart by their first tokens
+        after a shared prefix (score_mode first_token), else None (scored alone, as :meth:`execute` does)."""
+        if self.options.score_mode != "first_token":
+            return None
+        continuations = [self._tokenize(text + choice) for choice in choices]
+        shared = min([len(tokens)] + [longest_common_prefix(full, tokens) for full in continuations])
+        firsts = {choice: full[shared] for choice, full in zip(choices, continuations, strict=True)
+                  if len(full) > shared}
+        if shared == 0 or len(firsts) != len(choices) or len(set(firsts.values())) != len(choices):
+            return None
+        self._check_fits(shared + 1)
+        return tokens[:shared], firsts
+
+    def _text(self, request: Request) -> str:
+        return request.prompt if request.prompt is not None else self.renderer.render(request.messages or [])
+
+    def _constraint(self, request: Request) -> str | None:
+        """The GBNF text of a request's constraint (checked once by llama.cpp), or None."""
+        if request.json_schema is not None:
+            gbnf = schema_gbnf(request.json_schema)
+        elif request.grammar is not None:
+            gbnf = request.grammar
+        else:
+            return None
+        if gbnf not in self.loaded.checked_grammars:
+            self._grammar(gbnf)
+        return gbnf
 
     def describe(self) -> dict[str, Any]:
         info = super().describe()
@@ -194,6 +274,9 @@ class LlamaCppBackend(Backend):
         self._check_fits(len(tokens) + 1)
         max_tokens = min(request.max_tokens, llm.n_ctx() - len(tokens))
         cached = min(longest_common_prefix(llm._input_ids.tolist(), tokens), len(tokens) - 1)
+        if request.temperature == 0.0:  # greedy: the batch decoder's shortlist sampler, a batch of one
+            output = self.loaded.batch.generate([tokens], self._constraint(request), max_tokens, request.stop)[0]
+            return Response(text=output.text, finish_reason=output.finish_reason, cached_tokens=cached)
         grammar = None
         if request.json_schema is not None:
             grammar = self._grammar(schema_gbnf(request.json_schema))

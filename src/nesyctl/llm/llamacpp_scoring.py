@@ -26,7 +26,7 @@ import numpy as np
 
 from nesyctl.llm.base import longest_common_prefix
 
-SCORING_SEQUENCES = 16  # KV sequences per context: sequence 0 for the prompt, the rest for choices
+SCORING_SEQUENCES = 32  # KV sequences per context: 0 for the prompt, the rest for choices or batched prompts
 MAIN_SEQUENCE = 0
 
 

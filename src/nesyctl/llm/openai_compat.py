@@ -20,11 +20,13 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from pydantic import Field
 
-from nesyctl.errors import BackendUnavailableError, ConfigError
+from nesyctl.errors import BackendUnavailableError, ConfigError, NesyctlError
 from nesyctl.llm.base import Backend, Options, Request, Response
 from nesyctl.llm.grammars import choice_gbnf, schema_gbnf
 from nesyctl.llm.presets import Preset, normalize_base_url
@@ -37,6 +39,7 @@ SCHEMA_NAME = "answer"
 HTTP_NOT_FOUND = 404
 CONNECTION_REFUSED = "connection refused"
 INVALID_BODY = "invalid_body"  # finish_reason of an answer that was not an OpenAI response at all
+DEFAULT_CONCURRENCY = 8  # a local server serves a few slots; more requests only queue there
 MAX_DETAIL_CHARS = 160  # of a server's error text quoted in a one-line message
 
 TokenTrace = list[tuple[str, float, dict[str, float]]]  # (token, logprob, top alternatives) per position
@@ -51,6 +54,8 @@ class OpenAICompatOptions(Options):
     api_key: str = Field(PLACEHOLDER_API_KEY, description="API key, if the server wants one")
     top_logprobs: int = Field(MAX_TOP_LOGPROBS, ge=1, le=MAX_TOP_LOGPROBS,
                               description="alternatives per token asked for when scoring choices")
+    concurrency: int = Field(DEFAULT_CONCURRENCY, ge=1, description="requests of a lockstep batch in flight at "
+                             "once (nesyctl reproduce --lockstep)")
 
 
 class OpenAICompatBackend(Backend):
@@ -115,6 +120,21 @@ class OpenAICompatBackend(Backend):
         if completion is None:
             return Response(text=raw.text, latency_ms=clock["ms"], finish_reason=INVALID_BODY)
         return self._response(completion, request, chat, clock["ms"])
+
+    def execute_batch(self, requests: Sequence[Request]) -> list[Response | NesyctlError]:
+        """The requests sent concurrently (at most ``concurrency`` in flight), each with its own timeout and
+        error, as :meth:`execute` sends one; a server batches what arrives together."""
+        if len(requests) < 2:
+            return super().execute_batch(requests)
+
+        def one(request: Request) -> Response | NesyctlError:
+            try:
+                return self.execute(request)
+            except NesyctlError as error:
+                return error
+
+        with ThreadPoolExecutor(min(self.options.concurrency, len(requests))) as pool:
+            return list(pool.map(one, requests))
 
     # ---- building the request --------------------------------------------------------------------------
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from functools import lru_cache
 from typing import TYPE_CHECKING
 
+from nesyctl.caching import computed_once
 from nesyctl.errors import ConfigError
 from nesyctl.policies.base import Policy, PolicyStats
 from nesyctl.policies.dl import DLPolicy
@@ -20,7 +20,7 @@ METHODS = ("dl", "llm", "llm+dl", "rule+dl")
 LLM_METHODS = ("llm", "llm+dl")
 
 
-@lru_cache(maxsize=4)
+@computed_once(maxsize=4)
 def _controller(checkpoint: str | None, delta_max: float | None):
     from nesyctl.controller import load_controller
 

@@ -14,7 +14,6 @@ enum), greedy; the reply is validated (ids of the scene, pixels in [0, 800]) and
 
 from __future__ import annotations
 
-import functools
 import json
 import re
 import time
@@ -22,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nesyctl.caching import computed_once
 from nesyctl.llm import Backend, Request
 from nesyctl.scenes import constants as c
 from nesyctl.scenes.families import nominal_run, sample_task
@@ -57,7 +57,7 @@ def _query(scene: Scene, instruction: str) -> str:
     return f"{serialize_scene(scene)}\n{INSTRUCTION_TAG}{quote_instruction(instruction)}\nMoves:"
 
 
-@functools.lru_cache(maxsize=1)
+@computed_once(maxsize=1)
 def worked_examples() -> str:
     rng = np.random.default_rng(EXAMPLE_SEED)
     shots = []

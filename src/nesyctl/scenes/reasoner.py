@@ -20,12 +20,12 @@ generator's bank split first.
 
 from __future__ import annotations
 
-import functools
 import json
 import time
 from dataclasses import dataclass
 from typing import Literal
 
+from nesyctl.caching import computed_once
 from nesyctl.llm import Backend, Request
 from nesyctl.scenes import constants as c
 from nesyctl.scenes.grounding import ground
@@ -66,7 +66,7 @@ def program_prompt(instruction: str, examples: tuple[tuple[str, str], ...] = (),
     return f"{task}{shots}{INSTRUCTION_TAG}{quote_instruction(instruction)}\n{PROGRAM_TAG}"
 
 
-@functools.lru_cache(maxsize=1)
+@computed_once(maxsize=1)
 def program_grammar() -> str:
     """GBNF of the description-program language (what :func:`nesyctl.scenes.parse.slots` allows)."""
     from nesyctl.scenes import parse

@@ -7,11 +7,11 @@ size and seed): generating it, fitting the normalizer's vocabulary and indexing 
 
 from __future__ import annotations
 
-import functools
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from nesyctl.caching import computed_once
 from nesyctl.language import generate
 from nesyctl.symbolic.normalize import Normalizer
 from nesyctl.symbolic.retrieval import Example, ExampleIndex
@@ -43,7 +43,7 @@ def fit_normalizer(items: list[dict]) -> Normalizer:
     return Normalizer(item["instruction"] for item in items if item["category"] not in NOISY_CATEGORIES)
 
 
-@functools.lru_cache(maxsize=4)
+@computed_once(maxsize=4)
 def load_normalizer(size: int = DEFAULT_BANK_SIZE, seed: int = DEFAULT_BANK_SEED) -> Normalizer:
     """The normalizer of the bank (``size``, ``seed``): the shipped one for the default bank, else fitted."""
     if (size, seed) == (DEFAULT_BANK_SIZE, DEFAULT_BANK_SEED) and SHIPPED_NORMALIZER.is_file():
@@ -59,7 +59,7 @@ def write_default_normalizer() -> Path:
     return SHIPPED_NORMALIZER
 
 
-@functools.lru_cache(maxsize=4)
+@computed_once(maxsize=4)
 def load_bank(size: int = DEFAULT_BANK_SIZE, seed: int = DEFAULT_BANK_SEED) -> ExampleBank:
     """The bank of ``size`` generated examples (split ``bank``, ``seed``), normalized and indexed."""
     items = generate(size, seed, split=BANK_SPLIT)

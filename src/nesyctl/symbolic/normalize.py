@@ -8,11 +8,12 @@ is the words of the example bank plus a list of common spatial and object words.
 
 from __future__ import annotations
 
-import functools
 import re
 from collections.abc import Iterable
 
 from rapidfuzz.distance import OSA
+
+from nesyctl.caching import computed_once
 
 _WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?")  # "shouldn't" is one word, never repaired into "should"
 LONG_WORD = 7  # words this long may be two edits away from the intended one
@@ -63,7 +64,7 @@ def edit_distance(first: str, second: str, limit: int) -> int:
     return int(OSA.distance(first, second, score_cutoff=limit))
 
 
-@functools.lru_cache(maxsize=1)
+@computed_once(maxsize=1)
 def english_words() -> frozenset[str]:
     """Words of pyspellchecker's English frequency list (160k): a real word is never "repaired"."""
     from spellchecker import SpellChecker

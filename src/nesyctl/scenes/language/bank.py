@@ -7,11 +7,11 @@ needs no bank at all; the examples are generated only when a model is prompted w
 
 from __future__ import annotations
 
-import functools
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from nesyctl.caching import computed_once
 from nesyctl.scenes.language.generator import generate
 from nesyctl.symbolic.normalize import Normalizer
 from nesyctl.symbolic.retrieval import Example, ExampleIndex
@@ -25,7 +25,7 @@ def fit_normalizer(items: list[dict]) -> Normalizer:
     return Normalizer(item["instruction"] for item in items if item["category"] != "noisy")
 
 
-@functools.lru_cache(maxsize=1)
+@computed_once(maxsize=1)
 def load_scene_normalizer() -> Normalizer:
     if SHIPPED_NORMALIZER.is_file():
         return Normalizer.from_dict(json.loads(SHIPPED_NORMALIZER.read_text(encoding="utf-8")))
@@ -54,13 +54,13 @@ class SceneBank:
         return [(example.instruction, by_text[example.instruction]) for example, _ in reversed(found)]
 
 
-@functools.lru_cache(maxsize=1)
+@computed_once(maxsize=1)
 def load_scene_bank() -> SceneBank:
     """Normalizer only; the examples come with :func:`load_scene_examples`."""
     return SceneBank(load_scene_normalizer(), (), None)
 
 
-@functools.lru_cache(maxsize=1)
+@computed_once(maxsize=1)
 def load_scene_examples() -> SceneBank:
     normalizer = load_scene_normalizer()
     examples: dict[str, str] = {}
