@@ -1,8 +1,9 @@
-"""Sweeps at scale, side by side in one run: the reproduce grid one episode at a time against lockstep, the
-lockstep batch's decisions per second, and the Ray executor's overhead against the local one.
+"""Sweeps at scale, side by side in one run: decisions per second one by one against one batch, the reproduce
+grid one episode at a time against lockstep, and the Ray executor's overhead against the local one.
 
     python benchmarks/bench_sweeps.py [--episodes 20] [--models gemma3-270m-nesy,smollm2,gemma3-270m]
-                                      [--lockstep 32] [--skip-sequential] [--skip-ray] [--out runs/bench-sweeps]
+                                      [--lockstep 32] [--skip-decisions] [--skip-sequential] [--skip-ray]
+                                      [--out runs/bench-sweeps]
 
 Each grid runs in a fresh subprocess (`nesyctl reproduce ... --no-report`), so every wall time includes the
 model loads, as a user sees them. The two grids are then compared row by row: identical episodes, and of the
@@ -78,6 +79,45 @@ def decisions_per_second(folder: Path, elapsed: float) -> None:
           + f"; {sum(calls.values()) / elapsed:.1f} calls/s over the whole run (loads included)")
 
 
+def decision_rates(models: str, count: int = 20) -> None:
+    """Decisions per second, ``count`` at once: one by one against one lockstep batch, for LLM-only (coordinates
+    under the grammar) and LLM+DL (label scoring; batched scoring is off by default, measured here)."""
+    import random
+
+    from nesyctl.llm import Request, get_backend
+    from nesyctl.relations import LABELS
+    from nesyctl.symbolic import CoordinateReasoner, RelationReasoner
+    from nesyctl.symbolic.prompt import coordinate_prompt, relation_prompt, specialized_relation_prompt
+    from nesyctl.symbolic.schema import coordinate_grammar
+
+    rng = random.Random(0)
+    states = [[rng.randint(0, 800) for _ in range(4)] for _ in range(count)]
+    instruction = "Move the red object to the right of the blue one"
+    for spec in models.split(","):
+        backend = get_backend(spec)
+        examples = CoordinateReasoner(backend)._examples
+        generate = [Request(prompt=coordinate_prompt(instruction, s, examples), max_tokens=24, temperature=0.0,
+                            stop=("\n",), grammar=coordinate_grammar()) for s in states]
+        reasoner = RelationReasoner(backend)
+        text, shots = reasoner.prepare(instruction)
+        score = [Request(prompt=specialized_relation_prompt(text, s, with_answer_prefix=True, fmt=reasoner.format)
+                         if reasoner.specialized else relation_prompt(text, s, shots, with_answer_prefix=True),
+                         choices=LABELS) for s in states]
+        for label, requests in (("LLM-only", generate), ("LLM+DL", score)):
+            backend.execute(requests[0])  # warm the shared prefix
+            started = time.perf_counter()
+            alone = [backend.execute(request) for request in requests]
+            one_by_one = time.perf_counter() - started
+            backend.batch_scoring = True
+            started = time.perf_counter()
+            batched = backend.execute_batch(requests)
+            batch = time.perf_counter() - started
+            backend.batch_scoring = False
+            same = sum((a.text == b.text) for a, b in zip(alone, batched, strict=True))
+            print(f"  {spec:18s} {label:8s} one by one {count / one_by_one:6.1f}/s, one batch of {count} "
+                  f"{count / batch:6.1f}/s ({one_by_one / batch:.2f}x), same answer {same}/{count}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=20)
@@ -86,7 +126,12 @@ def main() -> None:
     parser.add_argument("--skip-sequential", action="store_true")
     parser.add_argument("--skip-ray", action="store_true")
     parser.add_argument("--out", type=Path, default=Path("runs/bench-sweeps"))
+    parser.add_argument("--skip-decisions", action="store_true")
     args = parser.parse_args()
+
+    if not args.skip_decisions:
+        print("decisions per second, 20 at once (in-process llama.cpp):")
+        decision_rates(args.models)
 
     lockstep_dir, sequential_dir = args.out / "lockstep", args.out / "sequential"
     print(f"reproduce grid: models {args.models}, N={args.episodes}")
