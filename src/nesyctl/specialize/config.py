@@ -19,6 +19,7 @@ class SpecializeConfig:
 
     examples: int = 6000  # generated bank instructions of the original categories (canonical ... unknown)
     hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...)
+    compound_examples: int = 0  # program task: extra sequences, conjunctions, inverted and diagonal goals
     steps: int = 480
     batch_size: int = 8
     learning_rate: float = 5e-4
@@ -37,7 +38,8 @@ class SpecializeConfig:
         if task not in TASKS:
             raise ConfigError(f"unknown task {task!r}; choose one of {', '.join(TASKS)}")
         if task == "program":  # longer answers, a richer language: more examples and steps
-            return replace(cls(), task=task, examples=8000, hardening_examples=0, steps=600)
+            return replace(cls(), task=task, examples=12000, hardening_examples=0, compound_examples=3000,
+                           steps=960)
         return cls()
 
     def __post_init__(self) -> None:
@@ -46,7 +48,8 @@ class SpecializeConfig:
         for name in ("examples", "steps", "batch_size", "rank", "threads"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
-        if self.hardening_examples < 0:
-            raise ConfigError(f"hardening_examples must be >= 0, got {self.hardening_examples}")
+        for name in ("hardening_examples", "compound_examples"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.learning_rate <= 0 or not 0 <= self.dropout < 1 or self.first_layer < 0:
             raise ConfigError("learning_rate must be > 0, dropout in [0, 1) and first_layer >= 0")

@@ -57,13 +57,23 @@ def training_examples(n: int, seed: int, hardening: int = 0) -> list[TrainingExa
     return examples
 
 
-def program_examples(n: int, seed: int) -> list[TrainingExample]:
-    """``n`` scene instructions of the bank split in the program prompt, answered by their description program."""
+# the categories a one-step bank teaches least: several steps, an inverted reference, diagonal neighbours
+COMPOUND_CATEGORIES = ("sequence", "conjunction", "inverted", "pair_diagonal", "referring")
+
+
+def program_examples(n: int, seed: int, compound: int = 0) -> list[TrainingExample]:
+    """``n`` scene instructions of the bank split in the program prompt, answered by their description program,
+    and ``compound`` more of :data:`COMPOUND_CATEGORIES` (drawn with seed + 1), shuffled together."""
     from nesyctl.scenes.language.bank import load_scene_normalizer
     from nesyctl.scenes.language.generator import generate as generate_scene
     from nesyctl.scenes.reasoner import program_prompt
 
     normalizer = load_scene_normalizer()
+    items = generate_scene(n, seed, split=BANK_SPLIT)
+    if compound:
+        items += generate_scene(compound, seed + HARDENING_SEED_OFFSET, split=BANK_SPLIT,
+                                categories=COMPOUND_CATEGORIES)
+        random.Random(seed).shuffle(items)
     return [TrainingExample(program_prompt(normalizer(item["instruction"])), f" {item['parse']}\n",
                             item["parse"].split()[4] if item["parse"] != "none" else "none", item["category"])
-            for item in generate_scene(n, seed, split=BANK_SPLIT)]
+            for item in items]
