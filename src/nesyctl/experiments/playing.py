@@ -6,9 +6,9 @@ order the sequential loop stores them, :class:`ModelLoaded`, one :class:`Episode
 It writes nothing, so the same code runs in this process (:mod:`nesyctl.experiments.runner`) and in a Ray
 actor on another node (:mod:`nesyctl.experiments.ray_executor`).
 
-With ``lockstep`` > 1 the LLM methods play up to that many episodes side by side, one thread, policy and
-environment each, their model calls batched (:mod:`nesyctl.llm.lockstep`). DL-only and the keyword baseline
-run one by one.
+With ``lockstep`` > 1, LLM-only plays up to that many episodes side by side, one thread, policy and
+environment each, their model calls batched (:mod:`nesyctl.llm.lockstep`); so does LLM+DL on a backend that
+batches scoring (servers). The rest runs one by one.
 """
 
 from __future__ import annotations
@@ -104,10 +104,20 @@ def play_group(config: SweepConfig, method: str, model: str, group: list[Episode
     if model != NO_MODEL:
         yield ModelLoaded(model, describe_model(policy, model))
     backend = policy_backend(policy)
-    if method in LLM_METHODS and lockstep > 1 and backend is not None:
+    if lockstep > 1 and backend is not None and _batching_helps(method, backend):
         yield from _lockstep(config, method, model, group, backend, lockstep)
     else:
         yield from _one_by_one(config, policy, group)
+
+
+def _batching_helps(method: str, backend: Any) -> bool:
+    """LLM-only's generations gain from a batch; LLM+DL's label scorings only where the backend batches them
+    (servers: concurrent requests). In-process llama.cpp scores one by one anyway, and one by one keeps each
+    episode's prompt prefix warm between its steps, which a wave of episodes with different sentences
+    (``--phrasing varied``, few-shot prompts) would evict at every call."""
+    if method == "llm":
+        return True
+    return method in LLM_METHODS and getattr(backend, "batch_scoring", True)
 
 
 def _one_by_one(config: SweepConfig, policy: Any, group: list[EpisodeSpec]) -> Iterator[Event]:

@@ -62,6 +62,7 @@ class OpenAICompatBackend(Backend):
     """A model served over the OpenAI-compatible HTTP API; ``preset`` says which server and how it behaves."""
 
     options_class = OpenAICompatOptions
+    batch_scoring = True  # execute_batch sends scorings concurrently too
 
     def __init__(self, spec: str, preset: Preset, model_name: str, options: OpenAICompatOptions,
                  base_url: str | None = None) -> None:
