@@ -85,6 +85,14 @@ def episode_row(record: dict[str, Any], spec: EpisodeSpec) -> dict[str, Any]:
     return row
 
 
+def cells_of(group: list[EpisodeSpec]) -> list[list[EpisodeSpec]]:
+    """A group's episodes split by relation (its cells), in the group's order."""
+    cells: dict[str, list[EpisodeSpec]] = {}
+    for spec in group:
+        cells.setdefault(spec.relation, []).append(spec)
+    return list(cells.values())
+
+
 def error_text(error: BaseException) -> str:
     return f"{type(error).__name__}: {error}"
 
@@ -152,10 +160,7 @@ def _lockstep(config: SweepConfig, method: str, model: str, group: list[EpisodeS
 
     batcher = LockstepBatcher(backend)
     failed: dict[str, tuple[int, NesyctlError]] = {}  # relation -> (first failed index, error)
-    cells: dict[str, list[EpisodeSpec]] = {}
-    for spec in group:
-        cells.setdefault(spec.relation, []).append(spec)
-    waves = [cell[start:start + width] for cell in cells.values() for start in range(0, len(cell), width)]
+    waves = [cell[start:start + width] for cell in cells_of(group) for start in range(0, len(cell), width)]
     for wave in waves:  # a wave never spans two cells: a cell plays alike wherever it runs (Ray, here)
         if wave[0].relation in failed:
             continue

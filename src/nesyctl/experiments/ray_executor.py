@@ -21,7 +21,7 @@ from typing import Any
 
 from nesyctl.errors import ConfigError
 from nesyctl.experiments.grid import EpisodeSpec, SweepConfig
-from nesyctl.experiments.playing import Event, play_group
+from nesyctl.experiments.playing import Event, cells_of, play_group
 
 RAY_HINT = "pip install 'nesyctl[ray]'"
 ACTOR_CPUS = 1
@@ -88,7 +88,7 @@ def play_groups(config: SweepConfig, groups: dict[tuple[str, str], list[EpisodeS
     open_cells: dict[str, int] = {model: 0 for model in models}
     streams: dict[Any, str] = {}
     for (method, model), group in groups.items():
-        for cell in _cells(group):
+        for cell in cells_of(group):
             streams[actors[model].play.options(num_returns="streaming").remote(method, model, cell)] = model
             open_cells[model] += 1
     try:
@@ -116,10 +116,3 @@ def _value(ray: Any, reference: Any) -> Event:
         return ray.get(reference)
     except ray.exceptions.RayTaskError as error:  # a controller that cannot load stops the sweep, as locally
         raise error.as_instanceof_cause() from None
-
-
-def _cells(group: list[EpisodeSpec]) -> list[list[EpisodeSpec]]:
-    cells: dict[str, list[EpisodeSpec]] = {}
-    for spec in group:
-        cells.setdefault(spec.relation, []).append(spec)
-    return list(cells.values())

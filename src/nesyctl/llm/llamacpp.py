@@ -6,7 +6,9 @@ changing suffix, so both paths here reuse what is already in the KV cache:
 * scoring (``Request.choices``): only the prompt tokens the KV cache does not hold yet are evaluated, together
   with the choices' tokens, in one forward pass (:mod:`nesyctl.llm.llamacpp_scoring`). The result is the
   summed log-probability of each choice's tokens.
-* generation: the prompt is passed as tokens, and llama-cpp-python's own prefix match keeps the shared part.
+* generation: greedy requests go through :class:`~nesyctl.llm.llamacpp_batch.BatchDecoder` (a batch of one, or
+  many with :meth:`LlamaCppBackend.execute_batch`), whose prefix match keeps the shared part and whose sampler
+  checks the grammar against a shortlist; sampled ones through llama-cpp-python's ``create_completion``.
 
 Models are loaded once per process (a module cache keyed by file and load options) and shared by every
 backend object made for them; a lock serializes calls to one model.
@@ -30,7 +32,7 @@ from nesyctl.llm.base import Backend, Options, Request, Response, file_sha256, l
 from nesyctl.llm.gguf_check import SPECIALIZATION_KEY, check_lora_adapter
 from nesyctl.llm.grammars import ROOT_RULE, schema_gbnf
 from nesyctl.llm.llamacpp_batch import BatchDecoder
-from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context
+from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context, split_choices
 from nesyctl.llm.preflight import ensure_runs
 from nesyctl.llm.templates import ChatRenderer
 
@@ -235,10 +237,8 @@ class LlamaCppBackend(Backend):
         after a shared prefix (score_mode first_token), else None (scored alone, as :meth:`execute` does)."""
         if self.options.score_mode != "first_token":
             return None
-        continuations = [self._tokenize(text + choice) for choice in choices]
-        shared = min([len(tokens)] + [longest_common_prefix(full, tokens) for full in continuations])
-        firsts = {choice: full[shared] for choice, full in zip(choices, continuations, strict=True)
-                  if len(full) > shared}
+        shared, suffixes = split_choices(tokens, [self._tokenize(text + choice) for choice in choices])
+        firsts = {choice: suffix[0] for choice, suffix in zip(choices, suffixes, strict=True) if suffix}
         if shared == 0 or len(firsts) != len(choices) or len(set(firsts.values())) != len(choices):
             return None
         self._check_fits(shared + 1)
@@ -255,8 +255,7 @@ class LlamaCppBackend(Backend):
             gbnf = request.grammar
         else:
             return None
-        if gbnf not in self.loaded.checked_grammars:
-            self._grammar(gbnf)
+        self._check_grammar(gbnf)
         return gbnf
 
     def describe(self) -> dict[str, Any]:
@@ -277,19 +276,16 @@ class LlamaCppBackend(Backend):
         if request.temperature == 0.0:  # greedy: the batch decoder's shortlist sampler, a batch of one
             output = self.loaded.batch.generate([tokens], self._constraint(request), max_tokens, request.stop)[0]
             return Response(text=output.text, finish_reason=output.finish_reason, cached_tokens=cached)
-        grammar = None
-        if request.json_schema is not None:
-            grammar = self._grammar(schema_gbnf(request.json_schema))
-        elif request.grammar is not None:
-            grammar = self._grammar(request.grammar)
+        gbnf = self._constraint(request)
+        grammar = _import_llama_cpp().LlamaGrammar.from_string(gbnf, verbose=False) if gbnf is not None else None
         output = llm.create_completion(
             prompt=tokens, max_tokens=max_tokens, temperature=request.temperature, seed=request.seed,
             stop=list(request.stop), grammar=grammar, top_k=40, top_p=1.0, min_p=0.0, repeat_penalty=1.0)
         choice = output["choices"][0]
         return Response(text=choice["text"], finish_reason=choice.get("finish_reason"), cached_tokens=cached)
 
-    def _grammar(self, gbnf: str) -> Any:
-        """A LlamaGrammar for ``gbnf``, after checking that llama.cpp parses it (a bad one would crash)."""
+    def _check_grammar(self, gbnf: str) -> None:
+        """Raise ConfigError unless llama.cpp parses ``gbnf`` (a bad grammar would crash it); once per text."""
         llama_cpp = _import_llama_cpp()
         if gbnf not in self.loaded.checked_grammars:
             sampler = llama_cpp.llama_sampler_init_grammar(
@@ -300,7 +296,6 @@ class LlamaCppBackend(Backend):
                                   f"it needs a {ROOT_RULE!r} rule and valid syntax")
             llama_cpp.llama_sampler_free(sampler)
             self.loaded.checked_grammars.add(gbnf)
-        return llama_cpp.LlamaGrammar.from_string(gbnf, verbose=False)
 
     # ---- scoring ---------------------------------------------------------------------------------------
 

@@ -9,8 +9,8 @@ than one. For a batch of prompts, :class:`BatchDecoder`
 2. evaluates every prompt's own suffix in as few ``llama_decode`` calls as ``n_batch`` allows, with logits
    at each prompt's last token only;
 3. then either reads the next-token log-probabilities (scoring, first token of each choice) or generates,
-   one token per live sequence per decode, each sequence sampling greedily under its own grammar sampler -
-   the chain the sequential path builds for temperature 0 (grammar, then greedy).
+   one token per live sequence per decode, each sequence picking its token with its own
+   :class:`ConstrainedGreedy` (the token llama.cpp's grammar-then-greedy chain would pick).
 
 Sequences 1..B never outlive one call. A batch that would not fit the context or the sequence ids is split.
 Results equal the sequential path's up to the last bits of a logit, which a batch shape can change.

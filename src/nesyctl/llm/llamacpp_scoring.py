@@ -53,6 +53,13 @@ def multi_sequence_context(llama_cpp: Any) -> Iterator[None]:
         module.llama_context_default_params = original
 
 
+def split_choices(prompt_tokens: list[int], continuations: Sequence[list[int]]) -> tuple[int, list[list[int]]]:
+    """The longest token prefix every ``prompt + choice`` shares with the prompt, and each choice's tokens after
+    it (a choice that merges with the prompt's last characters is still compared like with like)."""
+    shared = min([len(prompt_tokens)] + [longest_common_prefix(full, prompt_tokens) for full in continuations])
+    return shared, [full[shared:] for full in continuations]
+
+
 def log_softmax(logits: np.ndarray) -> np.ndarray:
     """Natural-log probabilities from raw logits, in float64 for stable sums."""
     shifted = logits.astype(np.float64) - float(np.max(logits))
@@ -77,12 +84,10 @@ class ChoiceScorer:
         ``continuations`` are the tokens of ``prompt + choice``; with ``first_token_only`` (and distinct first
         tokens) only each choice's first token is scored, which needs no evaluation of the choices.
         """
-        shared = min([len(prompt_tokens)] + [longest_common_prefix(full, prompt_tokens)
-                                             for full in continuations])
+        shared, suffixes = split_choices(prompt_tokens, continuations)
         if shared == 0:
             raise ValueError("scoring needs a non-empty prompt (the model has no token to condition on)")
         prefix = prompt_tokens[:shared]
-        suffixes = [full[shared:] for full in continuations]
         distinct = len({suffix[0] for suffix in suffixes}) == len(suffixes)
         extra = [] if first_token_only and distinct else [i for i, s in enumerate(suffixes) if len(s) > 1]
         cached, first, rows = self._evaluate(prefix, [suffixes[i][:-1] for i in extra])
