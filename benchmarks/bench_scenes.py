@@ -8,7 +8,8 @@ Prints figures, asserts nothing:
    the mean optimal bound;
 2. LLM+DL with ``--model`` (default: the embedded default) on ``--llm-episodes`` per family, each instruction
    the program in varied generated words (held-out vocabulary): success rate and partial credit;
-3. one-off program decisions on 8-object scenes (a fresh instruction each time): median and p95 latency.
+3. one-off program decisions on 8-object scenes (a fresh instruction each time): median and p95 latency, slot
+   by slot (scored) and in one constrained decode.
 """
 
 from __future__ import annotations
@@ -66,20 +67,22 @@ def _latency(decisions: int, model: str | None) -> None:
     from nesyctl.llm import get_task_backend
     from nesyctl.scenes.reasoner import ProgramReasoner
 
-    reasoner = ProgramReasoner(get_task_backend(model, "program"))
-    rng = np.random.default_rng(123)
-    latencies, steps = [], []
-    for index in range(decisions + 1):
-        task = sample_task(FAMILIES[index % len(FAMILIES)], rng, 100.0, n_objects=8)
-        text, _ = verbalize(task.scene, task.program, seed=index, style="varied")
-        decision = reasoner.decide(text, task.scene)
-        if index:  # the first call loads and warms the model
-            latencies.append(decision.latency_ms)
-            steps.append(len(task.program.steps))
-    latencies.sort()
-    print(f"one-off program decisions on 8-object scenes: median {statistics.median(latencies):.0f} ms, "
-          f"p95 {latencies[int(0.95 * (len(latencies) - 1))]:.0f} ms over {len(latencies)} "
-          f"(programs of {np.mean(steps):.2f} steps on average)")
+    backend = get_task_backend(model, "program")
+    for label, reasoner in (("slot by slot (scored)", ProgramReasoner(backend, use_scoring=True)),
+                            ("one constrained decode", ProgramReasoner(backend, use_scoring=False))):
+        rng = np.random.default_rng(123)
+        latencies, steps = [], []
+        for index in range(decisions + 1):
+            task = sample_task(FAMILIES[index % len(FAMILIES)], rng, 100.0, n_objects=8)
+            text, _ = verbalize(task.scene, task.program, seed=index, style="varied")
+            decision = reasoner.decide(text, task.scene)
+            if index:  # the first call loads and warms the model
+                latencies.append(decision.latency_ms)
+                steps.append(len(task.program.steps))
+        latencies.sort()
+        print(f"one-off program decisions on 8-object scenes, {label}: median {statistics.median(latencies):.0f} "
+              f"ms, p95 {latencies[int(0.95 * (len(latencies) - 1))]:.0f} ms over {len(latencies)} "
+              f"(programs of {np.mean(steps):.2f} steps on average)")
 
 
 def main() -> None:

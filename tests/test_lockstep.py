@@ -19,7 +19,7 @@ from nesyctl.experiments.grid import SweepConfig
 from nesyctl.experiments.runner import run_sweep
 from nesyctl.experiments.store import ResultStore
 from nesyctl.llm import Request
-from nesyctl.llm.llamacpp_batch import ConstrainedGreedy
+from nesyctl.llm.constrained import ConstrainedGreedy
 from nesyctl.llm.lockstep import LockstepBatcher
 from nesyctl.relations import LABELS
 from nesyctl.symbolic import CoordinateReasoner, RelationReasoner

@@ -65,17 +65,7 @@ def handler(args: argparse.Namespace) -> int:
     else:
         model, decide = llm_decider(args.model, checks.model_options(args.model_option))
 
-    def progress(done: int) -> None:
-        if done % PROGRESS_EVERY == 0 or done == len(items):
-            print(f"eval-parse: {done}/{len(items)}", file=sys.stderr, flush=True)
-
-    evaluation = evaluate_parser(items, decide, progress=progress)
-    if args.json:
-        print(output.dumps({"input": str(args.input), "model": model, **evaluation.as_dict()}))
-    else:
-        print(f"model {model}, input {args.input}")
-        print(evaluation.to_text(max_mistakes=MISTAKES_SHOWN))
-    return 0
+    return _report(args, model, evaluate_parser(items, decide, progress=_progress(len(items))))
 
 
 def _evaluate_scenes(args: argparse.Namespace) -> int:
@@ -95,11 +85,18 @@ def _evaluate_scenes(args: argparse.Namespace) -> int:
         decision = reasoner.decide(instruction, scene)
         return decision.program, decision.reason, decision.valid, decision.latency_ms
 
-    def progress(done: int) -> None:
-        if done % PROGRESS_EVERY == 0 or done == len(items):
-            print(f"eval-parse: {done}/{len(items)}", file=sys.stderr, flush=True)
+    return _report(args, model, evaluate_programs(items, decide, progress=_progress(len(items))))
 
-    evaluation = evaluate_programs(items, decide, progress=progress)
+
+def _progress(total: int):
+    def progress(done: int) -> None:
+        if done % PROGRESS_EVERY == 0 or done == total:
+            print(f"eval-parse: {done}/{total}", file=sys.stderr, flush=True)
+
+    return progress
+
+
+def _report(args: argparse.Namespace, model: str, evaluation) -> int:
     if args.json:
         print(output.dumps({"input": str(args.input), "model": model, **evaluation.as_dict()}))
     else:

@@ -16,7 +16,6 @@ received and of what it acted on), ``dropped_frames``, ``perception_failures``, 
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -36,7 +35,7 @@ from nesyctl.experiments.robustness import (
     grows,
     robustness_key,
 )
-from nesyctl.experiments.runner import RunLog, SweepOutcome
+from nesyctl.experiments.runner import RunLog, SweepOutcome, session
 from nesyctl.experiments.store import ResultStore, open_store
 
 
@@ -47,23 +46,11 @@ def run_robustness(config: RobustnessConfig, directory: Path, *, command_line: S
     manifest["suite"] = SUITE
     _grow(Path(directory), config, command_line)
     store = open_store(Path(directory), config, manifest, key=robustness_key)
-    done = store.done_keys()
-    plan = episodes(config)
-    pending = [episode for episode in plan if episode.key not in done]
-    outcome = SweepOutcome(Path(directory), skipped=len(plan) - len(pending))
-    progress = Progress(len(plan), progress_stream, already_done=outcome.skipped)
-    log = RunLog(store, pending=len(pending), skipped=outcome.skipped)
-    cell_runner = _Cells(config, store, outcome, progress, log)
-    finished = False
-    try:
-        for group in _grouped(pending):
+    with session(store, episodes(config), progress_stream) as run:
+        cell_runner = _Cells(config, store, run.outcome, run.progress, run.log)
+        for group in _grouped(run.pending):
             cell_runner.run(group)
-        finished = True
-    finally:
-        progress.close()
-        outcome.elapsed_s = time.monotonic() - log.started
-        log.save(outcome, finished=finished)
-    return outcome
+    return run.outcome
 
 
 @dataclass

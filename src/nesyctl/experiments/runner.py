@@ -10,7 +10,8 @@ cannot be loaded, or a server that stops answering, fails only its own cells: th
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,30 +66,49 @@ def run_sweep(config: SweepConfig, directory: Path, *, command_line: Sequence[st
         connect(address)  # an unreachable cluster or a missing ray fails before anything is written
     manifest = provenance.build_manifest(config.as_dict(), command_line)
     store = open_store(Path(directory), config, manifest)
-    done = store.done_keys()
-    plan = episodes(config)
-    pending = [spec for spec in plan if spec.key not in done]
-    outcome = SweepOutcome(Path(directory), skipped=len(plan) - len(pending))
-    progress = Progress(len(plan), progress_stream, already_done=outcome.skipped)
-    log = RunLog(store, pending=len(pending), skipped=outcome.skipped, lockstep=lockstep, executor=executor)
-    writer = _Writer(store, outcome, progress, log)
-    finished = False
-    try:
+    with session(store, episodes(config), progress_stream, lockstep=lockstep, executor=executor) as run:
+        writer = _Writer(store, run.outcome, run.progress, run.log)
         if executor == "ray":
             from nesyctl.experiments.ray_executor import play_groups
 
-            events = play_groups(config, _grouped(pending), lockstep)
+            events = play_groups(config, _grouped(run.pending), lockstep)
         else:
-            events = (event for (method, model), group in _grouped(pending).items()
+            events = (event for (method, model), group in _grouped(run.pending).items()
                       for event in play_group(config, method, model, group, lockstep))
         for event in events:
             writer.write(event)
+    return run.outcome
+
+
+@dataclass
+class Session:
+    """One invocation over a results folder: the episodes still to play, and what is kept while they run."""
+
+    pending: list[Any]
+    outcome: SweepOutcome
+    progress: Progress
+    log: RunLog
+
+
+@contextmanager
+def session(store: ResultStore, plan: Sequence[Any], progress_stream: Any = None,
+            **log_fields: Any) -> Iterator[Session]:
+    """The episodes of ``plan`` not yet in ``store``, with the outcome, progress bar and run log of this
+    invocation; on leaving, the log records the wall time and whether the run finished (it did not on an
+    exception, a kill leaves the last periodic save)."""
+    done = store.done_keys()
+    pending = [spec for spec in plan if spec.key not in done]
+    outcome = SweepOutcome(store.directory, skipped=len(plan) - len(pending))
+    progress = Progress(len(plan), progress_stream, already_done=outcome.skipped)
+    log = RunLog(store, pending=len(pending), skipped=outcome.skipped, **log_fields)
+    finished = False
+    try:
+        yield Session(pending, outcome, progress, log)
         finished = True
     finally:
         progress.close()
         outcome.elapsed_s = time.monotonic() - log.started
         log.save(outcome, finished=finished)
-    return outcome
 
 
 @dataclass

@@ -10,7 +10,6 @@ the same sentence for every method and model.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -19,9 +18,8 @@ from typing import Any
 from nesyctl.errors import CheckpointError, ConfigError, NesyctlError
 from nesyctl.experiments import provenance
 from nesyctl.experiments.grid import NO_MODEL, PHRASINGS
-from nesyctl.experiments.progress import Progress
-from nesyctl.experiments.runner import RunLog, SweepOutcome, _fail_cells, _record_model
-from nesyctl.experiments.store import open_store
+from nesyctl.experiments.runner import Session, SweepOutcome, _fail_cells, _record_model, session
+from nesyctl.experiments.store import ResultStore, open_store
 
 SUITE = "scenes"
 SCENE_METHODS = ("dl", "llm", "llm+dl")
@@ -112,57 +110,50 @@ def scene_row(record: dict[str, Any], spec: SceneEpisodeSpec) -> dict[str, Any]:
 def run_scene_sweep(config: SceneSweepConfig, directory: Path, *, command_line: Sequence[str] | None = None,
                     progress_stream: Any = None) -> SweepOutcome:
     """Run every scene episode of ``config`` not yet in ``directory``; resumable, one row per episode."""
+    manifest = provenance.build_manifest(config.as_dict(), command_line)
+    manifest["suite"] = SUITE
+    store = open_store(Path(directory), config, manifest)
+    with session(store, scene_episodes(config), progress_stream) as run:
+        groups: dict[tuple[str, str], list[SceneEpisodeSpec]] = {}
+        for spec in run.pending:
+            groups.setdefault((spec.method, spec.model), []).append(spec)
+        for (method, model), group in groups.items():
+            _play_group(config, store, run, method, model, group)
+    return run.outcome
+
+
+def _play_group(config: SceneSweepConfig, store: ResultStore, run: Session, method: str, model: str,
+                group: list[SceneEpisodeSpec]) -> None:
+    """One (method, model) group's episodes with one policy; an error fails the rest of its family's cell."""
     from nesyctl.scenes.env import make_scene_env
     from nesyctl.scenes.policies import make_scene_policy
     from nesyctl.scenes.rollout import run_scene_episode
 
-    manifest = provenance.build_manifest(config.as_dict(), command_line)
-    manifest["suite"] = SUITE
-    store = open_store(Path(directory), config, manifest)
-    done = store.done_keys()
-    plan = scene_episodes(config)
-    pending = [spec for spec in plan if spec.key not in done]
-    outcome = SweepOutcome(Path(directory), skipped=len(plan) - len(pending))
-    progress = Progress(len(plan), progress_stream, already_done=outcome.skipped)
-    log = RunLog(store, pending=len(pending), skipped=outcome.skipped)
-    groups: dict[tuple[str, str], list[SceneEpisodeSpec]] = {}
-    for spec in pending:
-        groups.setdefault((spec.method, spec.model), []).append(spec)
-    finished = False
     try:
-        for (method, model), group in groups.items():
-            try:
-                policy = make_scene_policy(method, model=None if model == NO_MODEL else model,
-                                           delta_max=config.delta_max)
-            except CheckpointError:
-                raise
-            except NesyctlError as error:
-                _fail_cells(store, outcome, progress, _as_cells(group), error, stage="load")
-                continue
-            _record_model(store, model, policy)
-            env = make_scene_env(delta_max=config.delta_max, bounded=policy.bounded)
-            failed: set[str] = set()
-            for spec in group:
-                if spec.family in failed:
-                    continue
-                try:
-                    record = run_scene_episode(env, policy, seed=spec.seed,
-                                               options={"family": spec.family, "instruction": spec.instruction})
-                except NesyctlError as error:
-                    failed.add(spec.family)
-                    rest = [s for s in group if s.family == spec.family and s.index >= spec.index]
-                    _fail_cells(store, outcome, progress, _as_cells(rest), error, stage="episode")
-                    continue
-                store.append(scene_row(record.as_dict(), spec))
-                outcome.ran += 1
-                progress.advance(f"{method} {model} {spec.family} #{spec.index}")
-                log.save(outcome)
-        finished = True
-    finally:
-        progress.close()
-        outcome.elapsed_s = time.monotonic() - log.started
-        log.save(outcome, finished=finished)
-    return outcome
+        policy = make_scene_policy(method, model=None if model == NO_MODEL else model, delta_max=config.delta_max)
+    except CheckpointError:
+        raise
+    except NesyctlError as error:
+        _fail_cells(store, run.outcome, run.progress, _as_cells(group), error, stage="load")
+        return
+    _record_model(store, model, policy)
+    env = make_scene_env(delta_max=config.delta_max, bounded=policy.bounded)
+    failed: set[str] = set()
+    for spec in group:
+        if spec.family in failed:
+            continue
+        try:
+            record = run_scene_episode(env, policy, seed=spec.seed,
+                                       options={"family": spec.family, "instruction": spec.instruction})
+        except NesyctlError as error:
+            failed.add(spec.family)
+            rest = [s for s in group if s.family == spec.family and s.index >= spec.index]
+            _fail_cells(store, run.outcome, run.progress, _as_cells(rest), error, stage="episode")
+            continue
+        store.append(scene_row(record.as_dict(), spec))
+        run.outcome.ran += 1
+        run.progress.advance(f"{method} {model} {spec.family} #{spec.index}")
+        run.log.save(run.outcome)
 
 
 @dataclass(frozen=True)

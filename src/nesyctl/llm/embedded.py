@@ -48,8 +48,8 @@ GEMMA3_270M_NESY = EmbeddedModel(
     task_adapters=(("program", "gemma3-270m-nesy-program.gguf"),))
 EMBEDDED_MODELS = {model.name: model for model in (GEMMA3_270M_NESY, SMOLLM2, GEMMA3_270M)}
 ADAPTER_DIR = Path(__file__).parent / "adapters"
-ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "2d259bc720e3b92f727ac1366a8c25a904a9fd2d47c6ff3229d4ce2a7ef97abe",
-                  "gemma3-270m-nesy-program.gguf": "3d19368d465626b5db2aff6ebd7d2a756073231be294a858450cab63c0c66781"}
+ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "ab64a00f68e50b73ad3f2fa5182d684fcf2344946c40777e77671e783b265978",
+                  "gemma3-270m-nesy-program.gguf": "c42a2e3dae8025d0f7615a351cb7d4b2156d0fde3205db206b5c034a067f50e6"}
 
 SMOLLM2_FILE = "SmolLM2-135M-Instruct.Q4_1.gguf"
 SMOLLM2_SHA256 = "b179c9523d0e6a0f98a330c7562b682750a6f8c8c15e5bc70ea373728110db53"

@@ -10,7 +10,9 @@ than one. For a batch of prompts, :class:`BatchDecoder`
    at each prompt's last token only;
 3. then either reads the next-token log-probabilities (scoring, first token of each choice) or generates,
    one token per live sequence per decode, each sequence picking its token with its own
-   :class:`ConstrainedGreedy` (the token llama.cpp's grammar-then-greedy chain would pick).
+   :class:`~nesyctl.llm.constrained.ConstrainedGreedy` (the token llama.cpp's grammar-then-greedy chain would
+   pick); text the grammar forces (``{"x": ``) is fed in with that token instead of generated, and a sequence
+   ends as soon as its grammar is complete.
 
 Sequences 1..B never outlive one call. A batch that would not fit the context or the sequence ids is split.
 Results equal the sequential path's up to the last bits of a logit, which a batch shape can change.
@@ -18,7 +20,6 @@ Results equal the sequential path's up to the last bits of a logit, which a batc
 
 from __future__ import annotations
 
-import ctypes
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -26,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from nesyctl.llm.base import longest_common_prefix
-from nesyctl.llm.grammars import ROOT_RULE
+from nesyctl.llm.constrained import ConstrainedGreedy, character_tokens
 from nesyctl.llm.llamacpp_scoring import MAIN_SEQUENCE, ChoiceScorer, log_softmax
 
 
@@ -45,6 +46,7 @@ class BatchDecoder:
         self.llm, self.api, self.scorer = llm, llama_cpp, scorer
         self.memory = scorer.memory
         self.width = scorer.n_sequences - 1  # sequences 1..width carry the batch
+        self.characters = character_tokens(llm)  # for the text a grammar forces (None: never fast-forward)
 
     # ---- public ------------------------------------------------------------------------------------------
 
@@ -115,25 +117,39 @@ class BatchDecoder:
 
     def _generate_chunk(self, prompts: list[list[int]], gbnf: str | None, max_tokens: int,
                         stop: tuple[str, ...]) -> list[Generated]:
-        samplers = [ConstrainedGreedy(self.api, self.llm._model.vocab, self.llm.n_vocab(), gbnf) for _ in prompts]
-        outputs: list[list[int]] = [[] for _ in prompts]
+        samplers = [ConstrainedGreedy(self.api, self.llm._model.vocab, self.llm.n_vocab(), gbnf,
+                                      characters=self.characters) for _ in prompts]
+        outputs: list[list[int]] = [[] for _ in prompts]  # tokens after each prompt
+        feed: list[list[int]] = [[] for _ in prompts]  # the last of them, to evaluate at the next decode
         finished: list[str | None] = [None] * len(prompts)
+
+        def extend(i: int, tokens: list[int]) -> None:
+            """Append tokens (the one picked, then the text the grammar forces) and see whether i is done."""
+            text, complete = samplers[i].forced()
+            forced = self._tokens_of(text)[: max(0, max_tokens - len(outputs[i]) - len(tokens))]
+            for token in forced:
+                samplers[i].accept(token)
+            outputs[i].extend([*tokens, *forced])
+            feed[i] = [*tokens, *forced]
+            if any(marker in self._text(prompts[i], outputs[i], ()) for marker in stop) or complete:
+                finished[i] = "stop"
+            elif len(outputs[i]) >= max_tokens:
+                finished[i] = "length"
 
         def sample(i: int, index: int) -> None:
             token = samplers[i].pick(self._logits(index, copy=False))
             if self.api.llama_vocab_is_eog(self.llm._model.vocab, token):
                 finished[i] = "stop"
-                return
-            outputs[i].append(token)
-            if any(marker in self._text(prompts[i], outputs[i], ()) for marker in stop):
-                finished[i] = "stop"
-            elif len(outputs[i]) >= max_tokens:
-                finished[i] = "length"
+            else:
+                extend(i, [token])
 
         try:
-            self._prefill(prompts, sample)
+            for i in range(len(prompts)):
+                extend(i, [])
+            self._prefill([prompt + output for prompt, output in zip(prompts, outputs, strict=True)],
+                          lambda i, index: finished[i] is None and sample(i, index))
             while live := [i for i in range(len(prompts)) if finished[i] is None]:
-                parts = [(i + 1, [outputs[i][-1]], len(prompts[i]) + len(outputs[i]) - 1, True) for i in live]
+                parts = [(i + 1, feed[i], len(prompts[i]) + len(outputs[i]) - len(feed[i]), True) for i in live]
                 for sequence, index in self._decode(parts).items():
                     sample(sequence - 1, index)
         finally:
@@ -142,6 +158,13 @@ class BatchDecoder:
             self._release(len(prompts))
         return [Generated(self._text(prompt, tokens, stop), reason or "length")
                 for prompt, tokens, reason in zip(prompts, outputs, finished, strict=True)]
+
+    def _tokens_of(self, text: str) -> list[int]:
+        """``text`` as tokens that spell exactly it, or none (then it is generated token by token)."""
+        if not text:
+            return []
+        tokens = self.llm.tokenize(text.encode(), add_bos=False, special=False)
+        return tokens if self.llm.detokenize(tokens) == text.encode() else []
 
     # ---- llama.cpp -------------------------------------------------------------------------------------
 
@@ -192,63 +215,3 @@ def _shared_length(prompts: Sequence[list[int]]) -> int:
     for prompt in prompts[1:]:
         shared = min(shared, longest_common_prefix(prompts[0], prompt))
     return max(shared, 0)
-
-
-class ConstrainedGreedy:
-    """Greedy decoding under a GBNF grammar: the token llama.cpp's grammar-then-greedy chain picks, found by
-    asking the grammar about the most likely tokens only.
-
-    The grammar judges the ``SHORTLIST`` most likely tokens; the best one it allows is the most likely allowed
-    token of the whole vocabulary, unless it ties with the shortlist's least likely token or none is allowed,
-    and only then is the grammar applied to every token. With Gemma's 262k-token vocabulary a full grammar
-    pass costs about 40 ms, the shortlist about 1 ms. ``shortlist=False``: always the full pass.
-    """
-
-    SHORTLIST = 64
-
-    def __init__(self, api: Any, vocab: Any, n_vocab: int, gbnf: str | None, shortlist: bool = True) -> None:
-        self.api, self.n_vocab, self.shortlist = api, n_vocab, shortlist
-        self.grammar = (api.llama_sampler_init_grammar(vocab, gbnf.encode("utf-8"), ROOT_RULE.encode("utf-8"))
-                        if gbnf is not None else None)
-        size = min(self.SHORTLIST, n_vocab)
-        self._few = np.zeros(size, dtype=np.dtype([("id", np.intc), ("logit", np.single), ("p", np.single)],
-                                                  align=True))
-        self._few_array = api.llama_token_data_array(data=self._few.ctypes.data_as(api.llama_token_data_p),
-                                                     size=size, selected=-1, sorted=False)
-        self._all: Any = None
-
-    def pick(self, logits: np.ndarray) -> int:
-        """The next token for these logits; the grammar (if any) advances past it."""
-        if self.grammar is None:
-            return int(np.argmax(logits))
-        token = self._best_of_shortlist(logits) if self.shortlist else None
-        if token is None:
-            token = self._best_allowed(logits)
-        self.api.llama_sampler_accept(self.grammar, token)
-        return token
-
-    def close(self) -> None:
-        if self.grammar is not None:
-            self.api.llama_sampler_free(self.grammar)
-            self.grammar = None
-
-    def _best_of_shortlist(self, logits: np.ndarray) -> int | None:
-        size = len(self._few)
-        top = np.argpartition(logits, -size)[-size:] if size < len(logits) else np.arange(len(logits))
-        top = top[np.lexsort((top, -logits[top]))]  # most likely first; equal logits: lower id first
-        self._few["id"], self._few["logit"], self._few["p"] = top, logits[top], 0.0
-        self._few_array.size, self._few_array.selected, self._few_array.sorted = size, -1, False
-        self.api.llama_sampler_apply(self.grammar, ctypes.byref(self._few_array))
-        allowed = np.flatnonzero(np.isfinite(self._few["logit"]))
-        if not len(allowed) or (size < len(logits) and logits[top[allowed[0]]] <= logits[top[-1]]):
-            return None
-        return int(top[allowed[0]])
-
-    def _best_allowed(self, logits: np.ndarray) -> int:
-        from llama_cpp._internals import LlamaTokenDataArray
-
-        if self._all is None:
-            self._all = LlamaTokenDataArray(n_vocab=self.n_vocab)
-        self._all.copy_logits(logits)
-        self.api.llama_sampler_apply(self.grammar, ctypes.byref(self._all.candidates))
-        return int(np.argmax(self._all.candidates_data.logit))

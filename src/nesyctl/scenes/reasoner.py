@@ -95,11 +95,12 @@ class ProgramReasoner:
     """Maps (instruction, scene) to a :class:`ProgramDecision` with one language model."""
 
     def __init__(self, backend: Backend, prompt_format: Literal["auto", "few_shot", "specialized"] = "auto",
-                 normalize: bool = True, seed: int = 0) -> None:
+                 normalize: bool = True, seed: int = 0, use_scoring: bool = True) -> None:
         self.backend = backend
         self.specialized = prompt_format == "specialized" or (
             prompt_format == "auto" and backend.specialization == PROGRAM_FORMAT)
         self.normalize, self.seed = normalize, seed
+        self.scoring = use_scoring and backend.supports_scoring  # slot by slot; False: one constrained decode
 
     def prompt(self, instruction: str) -> str:
         text = load_scene_normalizer()(instruction) if self.normalize else " ".join(instruction.split())
@@ -113,7 +114,7 @@ class ProgramReasoner:
         prompt = self.prompt(instruction)
         text, confidence, attempts = "", None, 0
         for attempts in range(1, MAX_ATTEMPTS + 1):
-            if self.backend.supports_scoring:
+            if self.scoring:
                 text, confidence = self._fill_slots(prompt)
             else:
                 text = _program_text(self.backend.execute(self._generation_request(prompt)).text)

@@ -17,10 +17,10 @@ class SpecializeConfig:
 
     task: str = "relation"
 
-    examples: int = 6000  # generated bank instructions of the original categories (canonical ... unknown)
+    examples: int = 9000  # generated bank instructions of the original categories (canonical ... unknown)
     hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...)
-    compound_examples: int = 0  # program task: extra sequences, conjunctions, inverted and diagonal goals
-    steps: int = 480
+    compound_examples: int = 0  # program task: extra sequences (2 shares), conjunctions, inverted, diagonal, referring
+    steps: int = 960
     batch_size: int = 8
     learning_rate: float = 5e-4
     warmup_steps: int = 20
@@ -38,7 +38,7 @@ class SpecializeConfig:
         if task not in TASKS:
             raise ConfigError(f"unknown task {task!r}; choose one of {', '.join(TASKS)}")
         if task == "program":  # longer answers, a richer language: more examples and steps
-            return replace(cls(), task=task, examples=12000, hardening_examples=0, compound_examples=3000,
+            return replace(cls(), task=task, examples=12000, hardening_examples=0, compound_examples=3600,
                            steps=960)
         return cls()
 

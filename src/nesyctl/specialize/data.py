@@ -57,13 +57,15 @@ def training_examples(n: int, seed: int, hardening: int = 0) -> list[TrainingExa
     return examples
 
 
-# the categories a one-step bank teaches least: several steps, an inverted reference, diagonal neighbours
-COMPOUND_CATEGORIES = ("sequence", "conjunction", "inverted", "pair_diagonal", "referring")
+# the categories a one-step bank teaches least, and their shares of the compound examples: several steps (twice:
+# the hardest, with "it" for the previous mover), an inverted reference, diagonal neighbours, referring expressions
+COMPOUND_SHARES = {"sequence": 2, "conjunction": 1, "inverted": 1, "pair_diagonal": 1, "referring": 1}
+COMPOUND_CATEGORIES = tuple(COMPOUND_SHARES)
 
 
 def program_examples(n: int, seed: int, compound: int = 0) -> list[TrainingExample]:
     """``n`` scene instructions of the bank split in the program prompt, answered by their description program,
-    and ``compound`` more of :data:`COMPOUND_CATEGORIES` (drawn with seed + 1), shuffled together."""
+    and ``compound`` more of :data:`COMPOUND_SHARES` (drawn with seed + 1), shuffled together."""
     from nesyctl.scenes.language.bank import load_scene_normalizer
     from nesyctl.scenes.language.generator import generate as generate_scene
     from nesyctl.scenes.reasoner import program_prompt
@@ -71,8 +73,12 @@ def program_examples(n: int, seed: int, compound: int = 0) -> list[TrainingExamp
     normalizer = load_scene_normalizer()
     items = generate_scene(n, seed, split=BANK_SPLIT)
     if compound:
-        items += generate_scene(compound, seed + HARDENING_SEED_OFFSET, split=BANK_SPLIT,
-                                categories=COMPOUND_CATEGORIES)
+        total = sum(COMPOUND_SHARES.values())
+        counts = {category: compound * share // total for category, share in COMPOUND_SHARES.items()}
+        counts["sequence"] += compound - sum(counts.values())
+        for offset, (category, count) in enumerate(counts.items()):
+            items += generate_scene(count, seed + HARDENING_SEED_OFFSET + offset, split=BANK_SPLIT,
+                                    categories=(category,))
         random.Random(seed).shuffle(items)
     return [TrainingExample(program_prompt(normalizer(item["instruction"])), f" {item['parse']}\n",
                             item["parse"].split()[4] if item["parse"] != "none" else "none", item["category"])

@@ -22,7 +22,7 @@ scene gives its program.
 from __future__ import annotations
 
 import random
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
@@ -48,6 +48,8 @@ DELTA_MAX = 100.0
 MAX_ATTEMPTS = 400
 CARDINAL = ("right_of", "left_of", "above", "below")
 PLAIN_FORMS = {"full": 6.0, "color": 1.0, "shape": 2.0, "extreme": 0.7, "relative": 0.3}
+CHAINED_SHARE = 0.5  # sequences where a step is placed relative to the previous mover, as people write them
+IT_SHARE = 0.7  # ... and name it "it"
 TRICKY_FORMS = {"color": 1.0, "shape": 1.0, "extreme": 2.0, "relative": 1.5}
 
 
@@ -59,13 +61,20 @@ class _Built:
         self.text, self.parsed, self.program, self.kind, self.unordered = text, parsed, program, kind, unordered
 
 
-def _task(draw: Draw, family: str, relation_filter: tuple[str, ...] | None = None):
+def _task(draw: Draw, family: str, relation_filter: tuple[str, ...] | None = None,
+          accept: Callable[[Program], bool] | None = None):
     rng = np.random.default_rng(draw.rng.getrandbits(32))
     for _ in range(100):
         task = sample_task(family, rng, DELTA_MAX)
-        if relation_filter is None or task.program.steps[0].relation in relation_filter:
+        if ((relation_filter is None or task.program.steps[0].relation in relation_filter)
+                and (accept is None or accept(task.program))):
             return task
     raise RuntimeError(f"no {family} task with {relation_filter}")  # pragma: no cover
+
+
+def _chained(program: Program) -> bool:
+    """A later step placed relative to the step before's mover ("..., then put the star under it")."""
+    return any(step.target == before.move for before, step in zip(program.steps, program.steps[1:], strict=False))
 
 
 def _possessive(words: str) -> str:
@@ -124,12 +133,12 @@ def _single(draw: Draw, family: str, relations=None, forms=PLAIN_FORMS) -> _Buil
 
 
 def _sequence(draw: Draw) -> tuple[_Built, Scene]:
-    task = _task(draw, "sequence")
+    task = _task(draw, "sequence", accept=_chained if draw.chance(CHAINED_SHARE) else None)
     scene, steps = task.scene, task.program.steps
     clauses, parsed = [], []
     for index, step in enumerate(steps):
         target_words = None
-        if index and step.target == steps[index - 1].move and draw.chance(0.5):
+        if index and step.target == steps[index - 1].move and draw.chance(IT_SHARE):
             target_words = ("it", parsed[-1].move)  # "..., then put the star under it"
         text, step_parse = _clause(draw, scene, step, PLAIN_FORMS, target_words=target_words)
         clauses.append(text.rstrip(".?"))
