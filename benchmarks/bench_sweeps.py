@@ -108,11 +108,11 @@ def decision_rates(models: str, count: int = 20) -> None:
             started = time.perf_counter()
             alone = [backend.execute(request) for request in requests]
             one_by_one = time.perf_counter() - started
-            backend.batch_scoring = True
+            default, backend.batch_scoring = backend.batch_scoring, True
             started = time.perf_counter()
             batched = backend.execute_batch(requests)
             batch = time.perf_counter() - started
-            backend.batch_scoring = False
+            backend.batch_scoring = default
             same = sum((a.text == b.text) for a, b in zip(alone, batched, strict=True))
             print(f"  {spec:18s} {label:8s} one by one {count / one_by_one:6.1f}/s, one batch of {count} "
                   f"{count / batch:6.1f}/s ({one_by_one / batch:.2f}x), same answer {same}/{count}")

@@ -126,17 +126,21 @@ class BatchDecoder:
         def extend(i: int, tokens: list[int]) -> None:
             """Append tokens (the one picked, then the text the grammar forces) and see whether i is done."""
             text, complete = samplers[i].forced()
-            forced = self._tokens_of(text)[: max(0, max_tokens - len(outputs[i]) - len(tokens))]
+            spelled = self._tokens_of(text)
+            forced = spelled[: max(0, max_tokens - len(outputs[i]) - len(tokens))]
             for token in forced:
                 samplers[i].accept(token)
             outputs[i].extend([*tokens, *forced])
             feed[i] = [*tokens, *forced]
-            if any(marker in self._text(prompts[i], outputs[i], ()) for marker in stop) or complete:
+            fed_all = len(forced) == len(spelled) and bool(spelled) == bool(text)  # else the text still lacks it
+            if any(marker in self._text(prompts[i], outputs[i], ()) for marker in stop) or (complete and fed_all):
                 finished[i] = "stop"
             elif len(outputs[i]) >= max_tokens:
                 finished[i] = "length"
 
         def sample(i: int, index: int) -> None:
+            if finished[i] is not None:  # its grammar was complete before the prompt was evaluated
+                return
             token = samplers[i].pick(self._logits(index, copy=False))
             if self.api.llama_vocab_is_eog(self.llm._model.vocab, token):
                 finished[i] = "stop"
@@ -146,8 +150,7 @@ class BatchDecoder:
         try:
             for i in range(len(prompts)):
                 extend(i, [])
-            self._prefill([prompt + output for prompt, output in zip(prompts, outputs, strict=True)],
-                          lambda i, index: finished[i] is None and sample(i, index))
+            self._prefill([prompt + output for prompt, output in zip(prompts, outputs, strict=True)], sample)
             while live := [i for i in range(len(prompts)) if finished[i] is None]:
                 parts = [(i + 1, feed[i], len(prompts[i]) + len(outputs[i]) - len(feed[i]), True) for i in live]
                 for sequence, index in self._decode(parts).items():

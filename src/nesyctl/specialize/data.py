@@ -60,12 +60,12 @@ def training_examples(n: int, seed: int, hardening: int = 0) -> list[TrainingExa
 # the categories a one-step bank teaches least, and their shares of the compound examples: several steps (twice:
 # the hardest, with "it" for the previous mover), an inverted reference, diagonal neighbours, referring expressions
 COMPOUND_SHARES = {"sequence": 2, "conjunction": 1, "inverted": 1, "pair_diagonal": 1, "referring": 1}
-COMPOUND_CATEGORIES = tuple(COMPOUND_SHARES)
 
 
 def program_examples(n: int, seed: int, compound: int = 0) -> list[TrainingExample]:
     """``n`` scene instructions of the bank split in the program prompt, answered by their description program,
-    and ``compound`` more of :data:`COMPOUND_SHARES` (drawn with seed + 1), shuffled together."""
+    and ``compound`` more split by :data:`COMPOUND_SHARES` (category k of them drawn with seed + 1 + k), shuffled
+    together."""
     from nesyctl.scenes.language.bank import load_scene_normalizer
     from nesyctl.scenes.language.generator import generate as generate_scene
     from nesyctl.scenes.reasoner import program_prompt
