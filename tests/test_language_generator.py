@@ -118,6 +118,11 @@ DIRECT_SPOT_CHECKS = [
     ("lexical", r"\b(on top of|north of|higher than)\b", "above"),
     ("lexical", r"\b(west of|'s left)\b", "left_of"),
     ("template", r"\bto the right (side )?of\b", "right_of"),
+    ("stative_goal", r"^(the )?\w+ \w+ goes (to the )?left of\b", "left_of"),
+    ("stative_goal", r"\b(has to|ought to|is supposed to) be (just )?(below|under|beneath)\b", "below"),
+    ("inverted_have", r"\bhas (the )?\w+ ?\w* (to|on) its left\b", "right_of"),
+    ("inverted_have", r"\bwith (the )?\w+ ?\w* (just )?(above|over|on top of) it\b", "below"),
+    ("bare_contrast", r"\bgoes (just )?(to the )?right of (the )?blue \w+, not left$", "right_of"),
 ]
 
 
@@ -151,3 +156,14 @@ def test_the_docstring_worked_example():
     assert generate(1, seed=20, split="eval", categories=["inverted"]) == [{
         "instruction": "Move the red object so that the blue object ends up to its right",
         "relation": "left_of", "category": "inverted"}]
+
+
+
+def test_refusal_categories_say_none_and_stated_goals_never_negate():
+    from nesyctl.language.adversarial import EXTENDED_NONE_CATEGORIES, NONE_CATEGORIES
+
+    refusals = generate(600, seed=6, split="bank", categories=NONE_CATEGORIES + EXTENDED_NONE_CATEGORIES)
+    assert {item["relation"] for item in refusals} == {NO_RELATION}
+    goals = generate(600, seed=6, split="bank", categories=("stative_goal", "inverted_have"))
+    assert {item["relation"] for item in goals} == set(RELATIONS)
+    assert not [item for item in goals if re.search(r"\b(not|never|n't|no)\b|\?", item["instruction"].lower())]

@@ -84,9 +84,11 @@ def test_batched_generation_writes_valid_coordinates_in_request_order(gemma_back
     batched = gemma_backend.execute_batch(requests)
     alone = [gemma_backend.execute(request) for request in requests[:6]]
     assert all(parse_coordinates(response.text) is not None for response in batched)
-    # the same greedy answer where the arithmetic allows: most, and the x coordinate (decided first) of all
-    same = sum(a.text == b.text for a, b in zip(alone, batched, strict=False))
-    assert same >= 4, [(a.text, b.text) for a, b in zip(alone, batched, strict=False)]
+    # in request order: the x coordinate (decided first, right after the prompt) is alone's in all but a near tie;
+    # y, after x and the fed text, differs more often (up to half the answers on an AVX2-only CPU)
+    same_x = sum(parse_coordinates(a.text)[0] == parse_coordinates(b.text)[0]
+                 for a, b in zip(alone, batched, strict=False))
+    assert same_x >= 5, [(a.text, b.text) for a, b in zip(alone, batched, strict=False)]
 
 
 def test_scoring_in_a_batch_is_scoring_alone(smollm2_backend):

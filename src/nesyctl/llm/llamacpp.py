@@ -65,6 +65,9 @@ class LlamaCppOptions(Options):
     n_batch: int = Field(512, ge=8, description="tokens evaluated per llama.cpp batch")
     lora_path: str | None = Field(None, description="a LoRA adapter (.gguf, e.g. from `nesyctl specialize`) "
                                   "applied on top of the model")
+    repack: bool = Field(False, description="let llama.cpp repack weights for its CPU extra buffers (faster "
+                         "batched matmuls); off by default, so that a prompt's logits do not depend on how it was "
+                         "split into batches (one by one and lockstep then decide alike)")
     score_mode: Literal["sum", "first_token"] = Field(
         "first_token", description="'first_token' (default, measured faster: 97 vs 182 ms per step for Gemma): "
         "log-probability of the first token only, when the choices' first tokens differ (else as 'sum'); "
@@ -103,13 +106,13 @@ def load_model(path: Path, options: LlamaCppOptions, label: str | None = None) -
     """
     lora, adapter_metadata = _checked_adapter(options.lora_path)
     key = (str(path.resolve()), options.n_ctx, options.n_threads, options.n_threads_batch, options.n_batch,
-           str(lora) if lora else None)
+           options.repack, str(lora) if lora else None)
     with _MODELS_LOCK:
         if key not in _MODELS:
             llama_cpp = _import_llama_cpp()
             ensure_runs(path, lora, options.n_threads, label=label)
             try:  # llama.cpp's load messages (one per adapted tensor with a LoRA) are not the user's business
-                with multi_sequence_context(llama_cpp), contextlib.redirect_stderr(io.StringIO()):
+                with multi_sequence_context(llama_cpp, options.repack), contextlib.redirect_stderr(io.StringIO()):
                     llm = llama_cpp.Llama(
                         model_path=str(path), n_ctx=options.n_ctx, n_threads=options.n_threads,
                         n_threads_batch=options.n_threads_batch, n_batch=options.n_batch,
