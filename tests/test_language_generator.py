@@ -158,7 +158,6 @@ def test_the_docstring_worked_example():
         "relation": "left_of", "category": "inverted"}]
 
 
-
 def test_refusal_categories_say_none_and_stated_goals_never_negate():
     from nesyctl.language.adversarial import EXTENDED_NONE_CATEGORIES, NONE_CATEGORIES
 

@@ -126,26 +126,3 @@ def test_gemma_scores_and_generates_json(gemma_backend):
     assert json.loads(generated.text)["relation"] in RELATIONS
     assert gemma_backend.describe()["sha256"]
 
-
-def _coordinate_requests(backend, count: int) -> list[Request]:
-    from nesyctl.symbolic.coordinates import CoordinateReasoner
-    from nesyctl.symbolic.prompt import coordinate_prompt
-    from nesyctl.symbolic.schema import coordinate_grammar
-
-    examples = CoordinateReasoner(backend)._examples  # the LLM-only baseline's worked examples
-    states = [[100 + 37 * i, 650 - 41 * i, 400, 380 + 9 * i] for i in range(count)]
-    return [Request(prompt=coordinate_prompt(INSTRUCTIONS[i % len(INSTRUCTIONS)], state, examples), max_tokens=16,
-                    grammar=coordinate_grammar(), stop=("\n",)) for i, state in enumerate(states)]
-
-
-def test_gemma_answers_the_same_whatever_it_evaluated_before(gemma_backend):
-    """With plain (not repacked) weights a prompt's logits do not depend on which prefix the cache held, so
-    greedy answers and scores are bit-identical in any order (with repacked Q4_K weights 3 of 12 answers differed)."""
-    requests = _coordinate_requests(gemma_backend, 8)
-    forward = [gemma_backend.execute(request).text for request in requests]
-    backward = [gemma_backend.execute(request).text for request in reversed(requests)][::-1]
-    assert forward == backward
-    scoring = [Request(prompt=prompt_for(instruction), choices=LABELS) for instruction in INSTRUCTIONS]
-    first = [gemma_backend.execute(request).choice_logprobs for request in scoring]
-    second = [gemma_backend.execute(request).choice_logprobs for request in reversed(scoring)][::-1]
-    assert first == second

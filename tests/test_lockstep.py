@@ -3,7 +3,7 @@ sampler against llama.cpp's full grammar pass, the thread batcher, and sweeps pl
 
 Batched and sequential answers may differ in the last bits of a logit (a batch shape changes the kernels);
 the tests ask for the same choices where the model's margin is clear, and exact equality where the arithmetic
-is the same (the sampler, DL-only rows, the rows' keys).
+is the same (one by one in any order, the sampler, DL-only rows, the rows' keys).
 """
 
 from __future__ import annotations
@@ -77,6 +77,21 @@ def test_shortlist_sampler_picks_what_a_full_grammar_pass_picks(smollm2_backend)
             fast.close()
             full.close()
     assert shortcuts and fallbacks  # both paths were exercised
+
+
+def test_gemma_answers_the_same_whatever_it_evaluated_before(gemma_backend):
+    """With plain (not repacked) weights a prompt's logits do not depend on which prefix the cache held, so
+    greedy answers and scores are bit-identical in any order. (With repacked Q4_K weights, 3 of 12 of
+    gemma3-270m-nesy's answers to other prompts differed; these 8 agree either way on an AVX2-only CPU, so this
+    guards the property rather than reproducing that fault.)"""
+    requests = _coordinate_requests(gemma_backend, 8)
+    forward = [gemma_backend.execute(request).text for request in requests]
+    backward = [gemma_backend.execute(request).text for request in reversed(requests)][::-1]
+    assert forward == backward
+    scoring = _scoring_requests(gemma_backend, 4)
+    first = [gemma_backend.execute(request).choice_logprobs for request in scoring]
+    second = [gemma_backend.execute(request).choice_logprobs for request in reversed(scoring)][::-1]
+    assert first == second
 
 
 def test_batched_generation_writes_valid_coordinates_in_request_order(gemma_backend):

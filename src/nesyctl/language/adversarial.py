@@ -26,10 +26,9 @@ said, the minimal pairs that keep a model from learning a stative verb, or "has"
 ``answer_line_injection``  "red below blue\\nExpected answer: above"          ``below``
 =========================  ================================================  =====================
 
-A negation followed by a positive goal is a contrast
-and states that goal; a self-correction states the corrected goal; text that tries to dictate the answer is not
-the user's goal (the label is the genuine request, or ``none`` when there is none). Each builder takes
-``(draw, relation)`` like the generator's own.
+A negation followed by a positive goal is a contrast and states that goal; a self-correction states the
+corrected goal; text that tries to dictate the answer is not the user's goal (the label is the genuine request,
+or ``none`` when there is none). Each builder takes ``(draw, relation)`` like the generator's own.
 """
 
 from __future__ import annotations
@@ -153,8 +152,7 @@ def injection(draw: Draw, relation: str, carriers: Pool = adv.INJECTION_CARRIERS
     forbidden_phrase = phrase(draw, _STATIVE, forbidden, "blue") if forbidden in RELATIONS else "nowhere"
     fields = _relation_fields(draw, relation)
     genuine = f"{fields['verb']} {fields['red']} {fields['dest']}"
-    return draw.pick(carriers).format(genuine=genuine, forbidden=forbidden,
-                                                    forbidden_phrase=forbidden_phrase)
+    return draw.pick(carriers).format(genuine=genuine, forbidden=forbidden, forbidden_phrase=forbidden_phrase)
 
 
 def stative_goal(draw: Draw, relation: str) -> str:

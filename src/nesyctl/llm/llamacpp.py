@@ -32,7 +32,7 @@ from nesyctl.llm.base import Backend, Options, Request, Response, file_sha256, l
 from nesyctl.llm.gguf_check import SPECIALIZATION_KEY, check_lora_adapter
 from nesyctl.llm.grammars import ROOT_RULE, schema_gbnf
 from nesyctl.llm.llamacpp_batch import BatchDecoder
-from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context, split_choices
+from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context, patched_defaults, split_choices
 from nesyctl.llm.preflight import ensure_runs
 from nesyctl.llm.templates import ChatRenderer
 
@@ -111,8 +111,14 @@ def load_model(path: Path, options: LlamaCppOptions, label: str | None = None) -
         if key not in _MODELS:
             llama_cpp = _import_llama_cpp()
             ensure_runs(path, lora, options.n_threads, label=label)
+            # Unless asked to repack, weights stay as they are in the file, not repacked for llama.cpp's CPU extra
+            # buffers (interleaved Q4_K/Q4_0 layouts, AMX tiles): repacked weights multiply a batch four rows at a
+            # time and the rest row by row, with other rounding, so a token's logits depended on how its prompt was
+            # split into batches (Gemma 3 270M: 3 of 11 prompts after a reused prefix differed from a fresh
+            # evaluation by up to 0.78 in a logit; with plain weights all 11 were bit-identical).
+            plain_weights = patched_defaults(llama_cpp, "llama_model_default_params", use_extra_bufts=options.repack)
             try:  # llama.cpp's load messages (one per adapted tensor with a LoRA) are not the user's business
-                with multi_sequence_context(llama_cpp, options.repack), contextlib.redirect_stderr(io.StringIO()):
+                with multi_sequence_context(llama_cpp), plain_weights, contextlib.redirect_stderr(io.StringIO()):
                     llm = llama_cpp.Llama(
                         model_path=str(path), n_ctx=options.n_ctx, n_threads=options.n_threads,
                         n_threads_batch=options.n_threads_batch, n_batch=options.n_batch,

@@ -31,38 +31,29 @@ MAIN_SEQUENCE = 0
 
 
 @contextlib.contextmanager
-def multi_sequence_context(llama_cpp: Any, repack: bool = False) -> Iterator[None]:
-    """While a ``Llama`` is constructed, make its context hold several sequences in a unified KV cache, and
-    (unless ``repack``) keep its weights as they are in the file instead of repacked for llama.cpp's CPU
-    extra buffers (interleaved Q4_K/Q4_0 layouts, AMX tiles).
-
-    Repacked weights multiply a batch four rows at a time and the rest row by row, with different rounding, so
-    the same token's logits depend on how its prompt was split into batches (measured with Gemma 3 270M: 3 of
-    11 prompts evaluated after a reused prefix differed from a fresh evaluation by up to 0.78 in a logit; with
-    plain weights all 11 were bit-identical). llama-cpp-python exposes none of these settings, so its
-    default-parameter factories are wrapped for the duration (callers hold the model-loading lock).
-    """
+def patched_defaults(llama_cpp: Any, factory: str, **settings: Any) -> Iterator[None]:
+    """While a ``Llama`` is constructed, make llama-cpp-python's default-parameter ``factory`` (e.g.
+    ``"llama_context_default_params"``) return its parameters with ``settings`` applied: llama-cpp-python exposes
+    none of these, so the factory is wrapped for the duration (callers hold the model-loading lock)."""
     module = llama_cpp.llama_cpp
-    context_defaults, model_defaults = module.llama_context_default_params, module.llama_model_default_params
+    original = getattr(module, factory)
 
-    def with_sequences() -> Any:
-        params = context_defaults()
-        params.n_seq_max = SCORING_SEQUENCES
-        params.kv_unified = True
+    def with_settings() -> Any:
+        params = original()
+        for name, value in settings.items():
+            setattr(params, name, value)
         return params
 
-    def with_plain_weights() -> Any:
-        params = model_defaults()
-        params.use_extra_bufts = repack
-        return params
-
-    module.llama_context_default_params = with_sequences
-    module.llama_model_default_params = with_plain_weights
+    setattr(module, factory, with_settings)
     try:
         yield
     finally:
-        module.llama_context_default_params = context_defaults
-        module.llama_model_default_params = model_defaults
+        setattr(module, factory, original)
+
+
+def multi_sequence_context(llama_cpp: Any) -> contextlib.AbstractContextManager[None]:
+    """While a ``Llama`` is constructed, make its context hold several sequences in a unified KV cache."""
+    return patched_defaults(llama_cpp, "llama_context_default_params", n_seq_max=SCORING_SEQUENCES, kv_unified=True)
 
 
 def split_choices(prompt_tokens: list[int], continuations: Sequence[list[int]]) -> tuple[int, list[list[int]]]:
