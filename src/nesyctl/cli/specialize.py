@@ -25,8 +25,8 @@ def add_parser(subparsers) -> None:
         "specialize", help="fine-tune a small model's LoRA adapter on generated instructions",
         description="Fine-tune LoRA adapters of a GGUF base model on the generator's bank split, in the prompt "
         "the symbolic layer sends, and write them as a llama.cpp adapter. With the defaults this rebuilds the "
-        "adapter of gemma3-270m-nesy (about 25 min on 2 cores), with --task program its scene-program adapter. "
-        "Needs: pip install 'nesyctl[specialize]'.")
+        "adapter of gemma3-270m-nesy (about 2 h 15 min on a 2-core AVX2 CPU), with --task program its "
+        "scene-program adapter. Needs: pip install 'nesyctl[specialize]'.")
     parser.add_argument("--task", choices=TASKS, default="relation",
                         help="the relation prompt (the paper's task, default) or the scene program prompt")
     parser.add_argument("--base", default=None, metavar="FILE.gguf",
@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or DEFAULT_OUT[args.task]
     base = Path(args.base).expanduser() if args.base else _embedded_base()
     _check_gguf(base)
-    checks.writable_file(Path(out))  # before 25 minutes of training, not after
+    checks.writable_file(Path(out))  # before hours of training, not after
     summary = train_adapter(base, out, config, log=lambda line: print(line, file=sys.stderr, flush=True))
     print(output.dumps({"adapter": out, **summary}, sort_keys=True))
     print(f"use it: --model 'gguf:{base}?lora={out}'", file=sys.stderr)

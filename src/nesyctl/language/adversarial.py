@@ -14,7 +14,7 @@ category                  example                                               
 ========================  =====================================================  =====================
 
 A second round (:data:`EXTENDED_HARDENING_CATEGORIES`, asked for by name; the shipped adapter was trained
-without it) adds the phrasings the first one missed most, among them goals said the way refusals are often
+with 1,800 of it) adds the phrasings the first one missed most, among them goals said the way refusals are often
 said, the minimal pairs that keep a model from learning a stative verb, or "has", as a refusal:
 
 =========================  ================================================  =====================

@@ -48,7 +48,7 @@ GEMMA3_270M_NESY = EmbeddedModel(
     task_adapters=(("program", "gemma3-270m-nesy-program.gguf"),))
 EMBEDDED_MODELS = {model.name: model for model in (GEMMA3_270M_NESY, SMOLLM2, GEMMA3_270M)}
 ADAPTER_DIR = Path(__file__).parent / "adapters"
-ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "ab64a00f68e50b73ad3f2fa5182d684fcf2344946c40777e77671e783b265978",
+ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "a5c7dea466fcec5c1f05dded3e234f920bb5ac346e17398089d829abd166b5a3",
                   "gemma3-270m-nesy-program.gguf": "c42a2e3dae8025d0f7615a351cb7d4b2156d0fde3205db206b5c034a067f50e6"}
 
 SMOLLM2_FILE = "SmolLM2-135M-Instruct.Q4_1.gguf"
