@@ -94,16 +94,15 @@ def test_gemma_answers_the_same_whatever_it_evaluated_before(gemma_backend):
     assert first == second
 
 
-def test_batched_generation_writes_valid_coordinates_in_request_order(gemma_backend):
-    requests = _coordinate_requests(gemma_backend, 40)  # more than one llama.cpp batch holds (31)
+def test_batched_generation_writes_what_one_by_one_writes(gemma_backend):
+    """40 prompts (more than one llama.cpp batch holds: 30) in lockstep answer exactly as each alone does: one KV
+    stream per sequence, decodes of equal-length parts with two logits rows at least, no one-token prompt piece
+    and the K-quant tiled matmul off (llamacpp_batch). Before, 7 to 10 of 40 answers differed near a tie."""
+    requests = _coordinate_requests(gemma_backend, 40)
     batched = gemma_backend.execute_batch(requests)
-    alone = [gemma_backend.execute(request) for request in requests[:6]]
+    alone = [gemma_backend.execute(request) for request in requests[::4]]
     assert all(parse_coordinates(response.text) is not None for response in batched)
-    # in request order: the x coordinate (decided first, right after the prompt) is alone's in all but a near tie;
-    # y, after x and the fed text, differs more often (up to half the answers on an AVX2-only CPU)
-    same_x = sum(parse_coordinates(a.text)[0] == parse_coordinates(b.text)[0]
-                 for a, b in zip(alone, batched, strict=False))
-    assert same_x >= 5, [(a.text, b.text) for a, b in zip(alone, batched, strict=False)]
+    assert [response.text for response in alone] == [response.text for response in batched[::4]]
 
 
 def test_scoring_in_a_batch_is_scoring_alone(smollm2_backend):

@@ -42,10 +42,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def llm_decider(spec: str | None, options: dict | None = None) -> tuple[str, Decide]:
     """The model's spec and a ``decide`` that asks the symbolic layer (``RelationReasoner``) for a label."""
     from nesyctl.llm import DEFAULT_MODEL, get_backend  # loading a model is slow: only when asked
+    from nesyctl.llm.registry import for_one_by_one
     from nesyctl.symbolic import RelationReasoner
 
     spec = spec or DEFAULT_MODEL
-    reasoner = RelationReasoner(get_backend(spec, **(options or {})))
+    reasoner = RelationReasoner(get_backend(spec, **for_one_by_one(spec, options or {})))
 
     def decide(instruction: str) -> tuple[str | None, bool, float]:
         decision = reasoner.decide(instruction, PARSE_STATE)
@@ -72,6 +73,7 @@ def _evaluate_scenes(args: argparse.Namespace) -> int:
     """Scene lines: exact match of whole programs, per-field accuracy, none recall and reasons, latency."""
     from nesyctl.errors import ConfigError
     from nesyctl.llm import DEFAULT_MODEL, get_task_backend
+    from nesyctl.llm.registry import for_one_by_one
     from nesyctl.scenes.evaluation import evaluate_programs, load_scene_items
     from nesyctl.scenes.reasoner import ProgramReasoner
 
@@ -79,7 +81,8 @@ def _evaluate_scenes(args: argparse.Namespace) -> int:
         raise ConfigError("the keyword baseline reads the paper's four relations only; pass --model for scenes")
     items = load_scene_items(args.input)[: args.limit]
     model = args.model or DEFAULT_MODEL
-    reasoner = ProgramReasoner(get_task_backend(model, "program", **checks.model_options(args.model_option)))
+    options = for_one_by_one(model, checks.model_options(args.model_option))
+    reasoner = ProgramReasoner(get_task_backend(model, "program", **options))
 
     def decide(instruction, scene):
         decision = reasoner.decide(instruction, scene)

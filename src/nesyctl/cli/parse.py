@@ -95,10 +95,10 @@ def handler(args: argparse.Namespace) -> int:
         lines = [{"instruction": args.instruction, "scene": _read_scene(args.scene) if args.scene else None}]
     else:
         lines = read_lines(args.input)
-    from nesyctl.llm.registry import DEFAULT_MODEL
+    from nesyctl.llm.registry import DEFAULT_MODEL, for_one_by_one
 
     spec = args.model or DEFAULT_MODEL
-    options = checks.model_options(args.model_option)
+    options = for_one_by_one(spec, checks.model_options(args.model_option))
     if lines[0]["scene"] is not None:
         return _parse_scenes(lines, spec, options)
     if spec == KEYWORD_MODEL:

@@ -32,7 +32,15 @@ from nesyctl.llm.base import Backend, Options, Request, Response, file_sha256, l
 from nesyctl.llm.gguf_check import SPECIALIZATION_KEY, check_lora_adapter
 from nesyctl.llm.grammars import ROOT_RULE, schema_gbnf
 from nesyctl.llm.llamacpp_batch import BatchDecoder
-from nesyctl.llm.llamacpp_scoring import ChoiceScorer, multi_sequence_context, patched_defaults, split_choices
+from nesyctl.llm.llamacpp_scoring import (
+    SCORING_SEQUENCES,
+    TILED_MATMUL_ENV,
+    ChoiceScorer,
+    context_per_sequence,
+    multi_sequence_context,
+    patched_defaults,
+    split_choices,
+)
 from nesyctl.llm.preflight import ensure_runs
 from nesyctl.llm.templates import ChatRenderer
 
@@ -57,7 +65,10 @@ def default_threads() -> int:
 class LlamaCppOptions(Options):
     """Load and scoring options for an in-process GGUF model."""
 
-    n_ctx: int = Field(DEFAULT_CONTEXT, ge=MIN_CONTEXT, description="context window in tokens")
+    n_ctx: int = Field(DEFAULT_CONTEXT, ge=MIN_CONTEXT, description="context window in tokens, per sequence")
+    sequences: int = Field(SCORING_SEQUENCES, ge=3, le=256, description="KV sequences, one stream each: the prompt, "
+                           "up to sequences - 2 prompts decoded in lockstep, a padding row (KV memory grows with "
+                           "sequences x n_ctx: about 1.5 GB for an embedded model at the defaults)")
     n_threads: int = Field(default_factory=default_threads, ge=1,
                            description=f"threads for generation (default: all cores, or ${THREADS_ENV})")
     n_threads_batch: int = Field(default_factory=default_threads, ge=1,
@@ -81,6 +92,7 @@ class _LoadedModel:
     llm: Any
     scorer: ChoiceScorer
     batch: BatchDecoder
+    n_ctx: int  # tokens per sequence (the context holds options.sequences of them, one KV stream each)
     specialization: str | None = None  # the prompt format a LoRA adapter was trained on (its metadata)
     lock: threading.Lock = field(default_factory=threading.Lock)
     checked_grammars: set[str] = field(default_factory=set)
@@ -91,6 +103,7 @@ _MODELS_LOCK = threading.Lock()
 
 
 def _import_llama_cpp() -> Any:
+    os.environ.setdefault(TILED_MATMUL_ENV, "0")  # before llama.cpp's first matmul (llamacpp_batch's rules)
     try:
         import llama_cpp
     except ImportError as error:
@@ -105,8 +118,8 @@ def load_model(path: Path, options: LlamaCppOptions, label: str | None = None) -
     (:func:`nesyctl.llm.preflight.ensure_runs`), so a native crash becomes one clear error, not a dead process.
     """
     lora, adapter_metadata = _checked_adapter(options.lora_path)
-    key = (str(path.resolve()), options.n_ctx, options.n_threads, options.n_threads_batch, options.n_batch,
-           options.repack, str(lora) if lora else None)
+    key = (str(path.resolve()), options.n_ctx, options.sequences, options.n_threads, options.n_threads_batch,
+           options.n_batch, options.repack, str(lora) if lora else None)
     with _MODELS_LOCK:
         if key not in _MODELS:
             llama_cpp = _import_llama_cpp()
@@ -118,9 +131,10 @@ def load_model(path: Path, options: LlamaCppOptions, label: str | None = None) -
             # evaluation by up to 0.78 in a logit; with plain weights all 11 were bit-identical).
             plain_weights = patched_defaults(llama_cpp, "llama_model_default_params", use_extra_bufts=options.repack)
             try:  # llama.cpp's load messages (one per adapted tensor with a LoRA) are not the user's business
-                with multi_sequence_context(llama_cpp), plain_weights, contextlib.redirect_stderr(io.StringIO()):
+                streams = multi_sequence_context(llama_cpp, options.sequences)
+                with streams, plain_weights, contextlib.redirect_stderr(io.StringIO()):
                     llm = llama_cpp.Llama(
-                        model_path=str(path), n_ctx=options.n_ctx, n_threads=options.n_threads,
+                        model_path=str(path), n_ctx=options.n_ctx * options.sequences, n_threads=options.n_threads,
                         n_threads_batch=options.n_threads_batch, n_batch=options.n_batch,
                         lora_path=str(lora) if lora else None, verbose=False)
             except ValueError as error:  # llama-cpp-python raises ValueError for unreadable model files
@@ -129,6 +143,7 @@ def load_model(path: Path, options: LlamaCppOptions, label: str | None = None) -
             specialization = adapter_metadata.get(SPECIALIZATION_KEY)
             scorer = ChoiceScorer(llm, llama_cpp)
             _MODELS[key] = _LoadedModel(llm=llm, scorer=scorer, batch=BatchDecoder(llm, llama_cpp, scorer),
+                                        n_ctx=context_per_sequence(llm, llama_cpp),
                                         specialization=specialization if isinstance(specialization, str) else None)
         return _MODELS[key]
 
@@ -228,7 +243,7 @@ class LlamaCppBackend(Backend):
                     results[index] = Response(text=max(scores, key=scores.__getitem__), choice_logprobs=scores,
                                               finish_reason="scored", prompt_tokens=len(tokens))
             for (gbnf, max_tokens, stop), items in generation.items():
-                budget = min(max_tokens, self.loaded.llm.n_ctx() - max(len(tokens) for _, tokens in items))
+                budget = min(max_tokens, self.loaded.n_ctx - max(len(tokens) for _, tokens in items))
                 outputs = self.loaded.batch.generate([tokens for _, tokens in items], gbnf, budget, stop)
                 for (index, tokens), output in zip(items, outputs, strict=True):
                     results[index] = Response(text=output.text, finish_reason=output.finish_reason,
@@ -280,7 +295,7 @@ class LlamaCppBackend(Backend):
     def _generate(self, tokens: list[int], request: Request) -> Response:
         llm = self.loaded.llm
         self._check_fits(len(tokens) + 1)
-        max_tokens = min(request.max_tokens, llm.n_ctx() - len(tokens))
+        max_tokens = min(request.max_tokens, self.loaded.n_ctx - len(tokens))
         cached = min(longest_common_prefix(llm._input_ids.tolist(), tokens), len(tokens) - 1)
         if request.temperature == 0.0:  # greedy: the batch decoder's shortlist sampler, a batch of one
             output = self.loaded.batch.generate([tokens], self._constraint(request), max_tokens, request.stop)[0]
@@ -326,7 +341,7 @@ class LlamaCppBackend(Backend):
         return self.loaded.llm.tokenize(text.encode("utf-8"), add_bos=add_bos, special=True)
 
     def _check_fits(self, needed: int) -> None:
-        n_ctx = self.loaded.llm.n_ctx()
+        n_ctx = self.loaded.n_ctx
         if needed > n_ctx:
             enough = 1 << (needed - 1).bit_length()  # the next power of two that holds it
             raise ConfigError(f"prompt plus answer need {needed} tokens but {self.spec} has a {n_ctx}-token "

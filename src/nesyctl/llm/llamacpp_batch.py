@@ -5,7 +5,7 @@ decode is bound by reading the weights, and a batch of one token from each of 20
 than one. For a batch of prompts, :class:`BatchDecoder`
 
 1. keeps their longest common token prefix in sequence 0 (the warm cache the sequential path uses too) and
-   shares its cells with sequences 1..B (``llama_memory_seq_cp``, free in the unified cache);
+   copies it into sequences 1..B, each its own KV stream;
 2. evaluates every prompt's own suffix in as few ``llama_decode`` calls as ``n_batch`` allows, with logits
    at each prompt's last token only;
 3. then either reads the next-token log-probabilities (scoring, first token of each choice) or generates,
@@ -15,7 +15,14 @@ than one. For a batch of prompts, :class:`BatchDecoder`
    ends as soon as its grammar is complete.
 
 Sequences 1..B never outlive one call. A batch that would not fit the context or the sequence ids is split.
-Results equal the sequential path's up to the last bits of a logit, which a batch shape can change.
+
+A batch of one (the sequential path) goes the same way, so the two decide alike when every token's logits are
+the same whatever else a decode holds. llama.cpp's kernels make that so under four rules kept here: each
+decode holds the same number of tokens of each sequence in it (llama.cpp would split it otherwise), at least
+two rows in all and at least two logits rows (a matrix product of one column takes other kernels: a decode of
+one sequence asks for logits at its last two tokens, or gets a padding row in the context's last sequence), no prompt
+piece of one token, and the K-quant tiled matmul off (:data:`TILED_MATMUL_ENV`). Measured: 40 of 40
+coordinate answers identical to one by one for gemma3-270m and smollm2 (docs/sweeps.md).
 """
 
 from __future__ import annotations
@@ -28,7 +35,13 @@ import numpy as np
 
 from nesyctl.llm.base import longest_common_prefix
 from nesyctl.llm.constrained import ConstrainedGreedy, character_tokens
-from nesyctl.llm.llamacpp_scoring import MAIN_SEQUENCE, ChoiceScorer, log_softmax
+from nesyctl.llm.llamacpp_scoring import (
+    MAIN_SEQUENCE,
+    ChoiceScorer,
+    context_per_sequence,
+    copy_sequence,
+    log_softmax,
+)
 
 
 @dataclass(frozen=True)
@@ -45,7 +58,8 @@ class BatchDecoder:
     def __init__(self, llm: Any, llama_cpp: Any, scorer: ChoiceScorer) -> None:
         self.llm, self.api, self.scorer = llm, llama_cpp, scorer
         self.memory = scorer.memory
-        self.width = scorer.n_sequences - 1  # sequences 1..width carry the batch
+        self.width = scorer.n_sequences - 2  # sequences 1..width carry the batch, the last one pads
+        self.pad = scorer.n_sequences - 1
         self.characters = character_tokens(llm)  # for the text a grammar forces (None: never fast-forward)
 
     # ---- public ------------------------------------------------------------------------------------------
@@ -69,12 +83,10 @@ class BatchDecoder:
 
     def _chunks(self, prompts: Sequence[list[int]], extra_tokens: int) -> list[list[list[int]]]:
         """Consecutive groups that fit the sequence ids and the context (shared prefix counted once)."""
-        n_ctx, chunks, current = self.llm.n_ctx(), [], []
+        n_ctx, chunks, current = context_per_sequence(self.llm, self.api), [], []
         for prompt in prompts:
             candidate = [*current, prompt]
-            shared = _shared_length(candidate)
-            cells = shared + sum(len(p) - shared + extra_tokens for p in candidate)
-            if current and (len(candidate) > self.width or cells > n_ctx):
+            if current and (len(candidate) > self.width or len(prompt) + extra_tokens > n_ctx):
                 chunks.append(current)
                 candidate = [prompt]
             current = candidate
@@ -84,30 +96,29 @@ class BatchDecoder:
 
     def _prefill(self, prompts: list[list[int]], on_ready: Callable[[int, int], None]) -> None:
         """Bring prompt i into sequence i + 1, in as few decodes as ``n_batch`` allows; after the decode that
-        holds a prompt's last token, ``on_ready(i, batch index of that token)``."""
+        holds a prompt's last token, ``on_ready(i, logits row of that token)``."""
         shared = _shared_length(prompts)
         self._main_to(prompts[0][:shared])
         for i in range(len(prompts)):
-            self.api.llama_memory_seq_rm(self.memory, i + 1, -1, -1)
-            self.api.llama_memory_seq_cp(self.memory, MAIN_SEQUENCE, i + 1, 0, shared)
+            copy_sequence(self.api, self.memory, MAIN_SEQUENCE, i + 1, shared)
         pending = [(i, shared) for i in range(len(prompts))]  # (prompt, next position to evaluate)
         while pending:
             parts, room = [], self.llm.n_batch
-            while pending and room > 0:
+            while pending and room >= 2:
                 i, start = pending.pop(0)
-                take = prompts[i][start:start + room]
-                parts.append((i + 1, take, start, start + len(take) == len(prompts[i])))
-                if start + len(take) < len(prompts[i]):
-                    pending.insert(0, (i, start + len(take)))
-                room -= len(take)
-            for sequence, index in self._decode(parts).items():
-                on_ready(sequence - 1, index)
+                end = _piece_end(start, len(prompts[i]), room)
+                parts.append((i + 1, prompts[i][start:end], start, end == len(prompts[i])))
+                if end < len(prompts[i]):
+                    pending.insert(0, (i, end))
+                room -= end - start
+            for sequence, row in self._decode(parts).items():
+                on_ready(sequence - 1, row)
 
     def _chunk_logprobs(self, prefixes: list[list[int]]) -> list[np.ndarray]:
         rows: dict[int, np.ndarray] = {}
 
-        def read(i: int, index: int) -> None:
-            rows[i] = log_softmax(self._logits(index))
+        def read(i: int, row: np.ndarray) -> None:
+            rows[i] = log_softmax(row)
 
         try:
             self._prefill(prefixes, read)
@@ -138,10 +149,10 @@ class BatchDecoder:
             elif len(outputs[i]) >= max_tokens:
                 finished[i] = "length"
 
-        def sample(i: int, index: int) -> None:
+        def sample(i: int, row: np.ndarray) -> None:
             if finished[i] is not None:  # its grammar was complete before the prompt was evaluated
                 return
-            token = samplers[i].pick(self._logits(index, copy=False))
+            token = samplers[i].pick(row)
             if self.api.llama_vocab_is_eog(self.llm._model.vocab, token):
                 finished[i] = "stop"
             else:
@@ -153,8 +164,8 @@ class BatchDecoder:
             self._prefill([prompt + output for prompt, output in zip(prompts, outputs, strict=True)], sample)
             while live := [i for i in range(len(prompts)) if finished[i] is None]:
                 parts = [(i + 1, feed[i], len(prompts[i]) + len(outputs[i]) - len(feed[i]), True) for i in live]
-                for sequence, index in self._decode(parts).items():
-                    sample(sequence - 1, index)
+                for sequence, row in self._decode(parts).items():
+                    sample(sequence - 1, row)
         finally:
             for sampler in samplers:
                 sampler.close()
@@ -171,20 +182,46 @@ class BatchDecoder:
 
     # ---- llama.cpp -------------------------------------------------------------------------------------
 
-    def _decode(self, parts: list[tuple[int, list[int], int, bool]]) -> dict[int, int]:
-        """One ``llama_decode`` of (sequence, tokens, first position, logits at the last token?) parts; the
-        batch index of each requested logits row, by sequence (valid until the next decode)."""
+    def _decode(self, parts: list[tuple[int, list[int], int, bool]]) -> dict[int, np.ndarray]:
+        """``llama_decode`` (sequence, tokens, first position, logits at the last token?) parts, one decode per
+        length of part; the logits row of each part that asks for one, by sequence (a view into llama.cpp's
+        buffer when one decode sufficed: valid until the next)."""
+        by_length: dict[int, list[tuple[int, list[int], int, bool]]] = {}
+        for part in parts:
+            by_length.setdefault(len(part[1]), []).append(part)
+        rows: dict[int, np.ndarray] = {}
+        for group in by_length.values():
+            for sequence, index in self._decode_group(group).items():
+                rows[sequence] = self._logits(index, copy=len(by_length) > 1)
+        return rows
+
+    def _decode_group(self, group: list[tuple[int, list[int], int, bool]]) -> dict[int, int]:
+        """One decode of parts of equal length, with at least two rows and two logits rows (see the module's
+        rules); the batch index of each requested logits row, by sequence."""
         batch = self.llm._batch.batch
         count, wanted = 0, {}
-        for sequence, tokens, start, want in parts:
+        for sequence, tokens, start, want in group:
             for offset, token in enumerate(tokens):
                 last = want and offset == len(tokens) - 1
                 ChoiceScorer._put(batch, count, token, start + offset, [sequence], last)
                 if last:
                     wanted[sequence] = count
                 count += 1
+        padded = count == 1
+        if padded:
+            ChoiceScorer._put(batch, count, batch.token[0], 0, [self.pad], True)
+            count += 1
+        outputs, index = len(wanted) + padded, count - 1
+        while outputs < 2:  # logits at the last rows too, until two rows have them
+            outputs += not batch.logits[index]
+            batch.logits[index] = True
+            index -= 1
         batch.n_tokens = count
-        self.llm._ctx.decode(self.llm._batch)
+        try:
+            self.llm._ctx.decode(self.llm._batch)
+        finally:
+            if padded:
+                self.api.llama_memory_seq_rm(self.memory, self.pad, -1, -1)
         return wanted
 
     def _logits(self, index: int, copy: bool = True) -> np.ndarray:
@@ -199,12 +236,20 @@ class BatchDecoder:
         self.llm._requires_eval = True
 
     def _main_to(self, prefix: list[int]) -> None:
-        """Make sequence 0 hold exactly ``prefix`` (evaluating only what the cache lacks)."""
+        """Make sequence 0 hold exactly ``prefix`` (evaluating only what the cache lacks, never one token alone)."""
         llm = self.llm
         cached = longest_common_prefix(llm._input_ids.tolist(), prefix)
+        if len(prefix) - cached == 1 and cached > 0:
+            cached -= 1
         self.scorer._set_main(cached)
-        if cached < len(prefix):
-            llm.eval(prefix[cached:])
+        start = cached
+        while start < len(prefix):
+            end = _piece_end(start, len(prefix), llm.n_batch)
+            self._decode_group([(MAIN_SEQUENCE, prefix[start:end], start, False)])
+            start = end
+        llm.input_ids[cached:len(prefix)] = prefix[cached:]
+        llm.n_tokens = len(prefix)
+        llm._requires_eval = True  # the context's last logits are not the prefix's
 
     def _text(self, prompt: list[int], tokens: list[int], stop: tuple[str, ...]) -> str:
         text = self.llm.detokenize(tokens, prev_tokens=prompt).decode("utf-8", "ignore")
@@ -212,9 +257,17 @@ class BatchDecoder:
         return text[:min(cuts)] if cuts else text
 
 
+def _piece_end(start: int, end: int, room: int) -> int:
+    """Where a prompt piece from ``start`` ends with at most ``room`` tokens, leaving no piece of one token."""
+    if end - start <= room:
+        return end
+    return start + room - 1 if end - start - room == 1 else start + room
+
+
 def _shared_length(prompts: Sequence[list[int]]) -> int:
-    """Tokens all prompts share, leaving at least one of each prompt to evaluate (its logits are needed)."""
-    shared = min(len(p) for p in prompts) - 1
+    """Tokens all prompts share, leaving at least two of each prompt to evaluate in its own sequence (the last
+    one's logits are needed, and a piece of one token would take other kernels)."""
+    shared = min(len(p) for p in prompts) - 2
     for prompt in prompts[1:]:
         shared = min(shared, longest_common_prefix(prompts[0], prompt))
     return max(shared, 0)

@@ -1,4 +1,4 @@
-"""Likelihood scoring of a few fixed continuations in llama.cpp, in one forward pass, reusing the KV cache.
+"""Likelihood scoring of a few fixed continuations in llama.cpp, in one or two forward passes, reusing the KV cache.
 
 The symbolic layer asks, at every control step, "which of right_of / left_of / above / below / none follows
 this prompt?", with a long few-shot prefix that never changes and a short suffix that does. Scoring does:
@@ -6,14 +6,13 @@ this prompt?", with a long few-shot prefix that never changes and a short suffix
 1. tokenize ``prompt + choice`` for each choice and take the longest token prefix ``P`` they all share with
    the prompt (so a choice that merges with the prompt's last characters is still compared like with like);
 2. keep the part of ``P`` already in the KV cache (sequence 0) and evaluate only the rest;
-3. in the same ``llama_decode`` batch, evaluate each multi-token choice (minus its last token) in its own
-   KV sequence that shares ``P``'s cells (``llama_memory_seq_cp`` is free in a unified cache), with logits
-   at every position;
+3. in one more ``llama_decode``, evaluate each multi-token choice (minus its last token) in its own KV
+   sequence that starts as a copy of ``P``'s (:func:`copy_sequence`), with logits at every position;
 4. score = log p(first token | P) + sum of log p(next token | ...), then drop the extra sequences.
 
-Choices of one token need no evaluation at all. The context must be made with several sequences and a
-unified KV cache (:func:`multi_sequence_context`); otherwise, or when a batch would be too large, the extra
-tokens are evaluated one choice at a time, which gives the same numbers.
+Choices of one token need no evaluation at all. The context must be made with several sequences
+(:func:`multi_sequence_context`); otherwise, or when a batch would be too large, the extra tokens are
+evaluated one choice at a time, which gives the same numbers.
 """
 
 from __future__ import annotations
@@ -26,8 +25,12 @@ import numpy as np
 
 from nesyctl.llm.base import longest_common_prefix
 
-SCORING_SEQUENCES = 32  # KV sequences per context: 0 for the prompt, the rest for choices or batched prompts
-MAIN_SEQUENCE = 0
+SCORING_SEQUENCES = 32  # KV sequences per context (default): 0 for the prompt, then choices or batched prompts,
+MAIN_SEQUENCE = 0  # and the last one for the padding row of a decode that would have one row (llamacpp_batch)
+# llama.cpp's K-quant "tiled" matmul takes batches of 8 rows or more and ggml's dot products the rest, which sum
+# in another order: a prompt's logits then depended on how many tokens each decode held. Off, every K-quant
+# matmul takes the dot products (read once per process, before the first matmul; a user's setting is kept).
+TILED_MATMUL_ENV = "GGML_CPU_TILED_MM"
 
 
 @contextlib.contextmanager
@@ -51,9 +54,26 @@ def patched_defaults(llama_cpp: Any, factory: str, **settings: Any) -> Iterator[
         setattr(module, factory, original)
 
 
-def multi_sequence_context(llama_cpp: Any) -> contextlib.AbstractContextManager[None]:
-    """While a ``Llama`` is constructed, make its context hold several sequences in a unified KV cache."""
-    return patched_defaults(llama_cpp, "llama_context_default_params", n_seq_max=SCORING_SEQUENCES, kv_unified=True)
+def multi_sequence_context(llama_cpp: Any,
+                           sequences: int = SCORING_SEQUENCES) -> contextlib.AbstractContextManager[None]:
+    """While a ``Llama`` is constructed, make its context hold ``sequences``, each in its own KV stream (the
+    context's ``n_ctx`` is then shared by them: pass ``sequences`` times the per-sequence size).
+
+    In a unified cache the sequences' cells interleave, and the attention's sums over them group differently
+    with the batch's order and size: one stream per sequence keeps each sequence's cells in position order."""
+    return patched_defaults(llama_cpp, "llama_context_default_params", n_seq_max=sequences, kv_unified=False)
+
+
+def copy_sequence(llama_cpp: Any, memory: Any, source: int, target: int, length: int) -> None:
+    """Make sequence ``target`` hold the first ``length`` tokens of ``source`` (streams copy whole, then cut)."""
+    llama_cpp.llama_memory_seq_rm(memory, target, -1, -1)
+    llama_cpp.llama_memory_seq_cp(memory, source, target, -1, -1)
+    llama_cpp.llama_memory_seq_rm(memory, target, length, -1)
+
+
+def context_per_sequence(llm: Any, llama_cpp: Any) -> int:
+    """The tokens one sequence of ``llm``'s context can hold."""
+    return int(llama_cpp.llama_n_ctx_seq(llm._ctx.ctx))
 
 
 def split_choices(prompt_tokens: list[int], continuations: Sequence[list[int]]) -> tuple[int, list[list[int]]]:
@@ -111,50 +131,39 @@ class ChoiceScorer:
         cached = longest_common_prefix(llm._input_ids.tolist(), prefix)
         memo_valid = cached == len(prefix) and self.prefix_key == tuple(prefix)
         start = len(prefix) if memo_valid else min(cached, len(prefix) - 1)
-        fresh = prefix[start:]
-        batched = (len(branches) < self.n_sequences
-                   and len(fresh) + sum(len(branch) for branch in branches) <= llm.n_batch)
-        if not batched:
-            if fresh:
-                self._set_main(start)
-                llm.eval(fresh)
-                self._remember(prefix)
-            return start, self.prefix_logprobs, [self._one_branch(len(prefix), b) for b in branches]
-        if not fresh and not branches:
+        if start < len(prefix):
+            self._set_main(start)
+            llm.eval(prefix[start:])
+            self._remember(prefix)
+        if not branches:
             return start, self.prefix_logprobs, []
-        self._set_main(start)
+        if len(branches) >= self.n_sequences - 1 or sum(len(branch) for branch in branches) > llm.n_batch:
+            return start, self.prefix_logprobs, [self._one_branch(len(prefix), b) for b in branches]
+        return start, self.prefix_logprobs, self._branches(len(prefix), branches)
+
+    def _branches(self, start: int, branches: list[list[int]]) -> list[np.ndarray]:
+        """Each branch after sequence 0's first ``start`` tokens, in its own sequence, in one decode."""
+        llm = self.llm
         sequences = list(range(MAIN_SEQUENCE + 1, MAIN_SEQUENCE + 1 + len(branches)))
-        for sequence in sequences:
-            self.api.llama_memory_seq_rm(self.memory, sequence, -1, -1)
-            self.api.llama_memory_seq_cp(self.memory, MAIN_SEQUENCE, sequence, 0, start)
-        batch = llm._batch.batch
-        count = 0
-        for offset, token in enumerate(fresh):  # the prompt's new tokens belong to every sequence
-            last = offset == len(fresh) - 1
-            self._put(batch, count, token, start + offset, [MAIN_SEQUENCE, *sequences], last)
-            count += 1
+        batch, count = llm._batch.batch, 0
         for sequence, branch in zip(sequences, branches, strict=True):
+            copy_sequence(self.api, self.memory, MAIN_SEQUENCE, sequence, start)
             for offset, token in enumerate(branch):
-                self._put(batch, count, token, len(prefix) + offset, [sequence], True)
+                self._put(batch, count, token, start + offset, [sequence], True)
                 count += 1
         batch.n_tokens = count
-        n_rows = (1 if fresh else 0) + sum(len(branch) for branch in branches)
         try:
             llm._ctx.decode(llm._batch)
-            logits = np.ctypeslib.as_array(llm._ctx.get_logits(), shape=(n_rows, llm.n_vocab())).copy()
+            logits = np.ctypeslib.as_array(llm._ctx.get_logits(), shape=(count, llm.n_vocab())).copy()
         finally:  # the choice sequences never outlive one call
             for sequence in sequences:
                 self.api.llama_memory_seq_rm(self.memory, sequence, -1, -1)
-        llm.input_ids[start:len(prefix)] = fresh
-        llm.n_tokens = len(prefix)
         llm._requires_eval = True  # the last logits row is a choice's, not the prompt's
-        if fresh:
-            self._remember(prefix, logits[0])
-        rows, row = [], 1 if fresh else 0
+        rows, row = [], 0
         for branch in branches:
             rows.append(logits[row:row + len(branch)])
             row += len(branch)
-        return start, self.prefix_logprobs, rows
+        return rows
 
     def _one_branch(self, start: int, branch: list[int]) -> np.ndarray:
         """Fallback: evaluate one branch in sequence 0 after ``start`` tokens, logits at every position."""

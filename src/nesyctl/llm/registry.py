@@ -66,6 +66,19 @@ def known_specs() -> list[str]:
     return [*embedded.EMBEDDED_MODELS, f"{GGUF_PREFIX}:PATH[{LORA_MARKER}ADAPTER]", *servers, "openai:BASE_URL#MODEL"]
 
 
+ONE_BY_ONE_SEQUENCES = 8  # the prompt, five scored choices, a padding row and one spare
+
+
+def for_one_by_one(spec: str | None, options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` for a caller that asks one question at a time (``nesyctl parse``, ``eval-parse``): an
+    in-process model gets a KV cache of a few sequences (about 0.3 GB, not 1.5), unless ``sequences`` is given.
+    Its answers are the same with any number of sequences (:mod:`nesyctl.llm.llamacpp_batch`)."""
+    spec = (spec or DEFAULT_MODEL).strip()
+    if spec in embedded.EMBEDDED_MODELS or spec.partition(":")[0] == GGUF_PREFIX:
+        return {"sequences": ONE_BY_ONE_SEQUENCES, **options}
+    return options
+
+
 def get_backend(spec: str | None = None, **options: Any) -> Backend:
     """The backend for ``spec`` (default :data:`DEFAULT_MODEL`) with ``options`` (see ``nesyctl models``)."""
     spec = (spec or DEFAULT_MODEL).strip()
