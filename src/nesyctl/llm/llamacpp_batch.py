@@ -82,7 +82,7 @@ class BatchDecoder:
     # ---- batching ----------------------------------------------------------------------------------------
 
     def _chunks(self, prompts: Sequence[list[int]], extra_tokens: int) -> list[list[list[int]]]:
-        """Consecutive groups that fit the sequence ids and the context (shared prefix counted once)."""
+        """Consecutive groups that fit the sequence ids and each sequence's context."""
         n_ctx, chunks, current = context_per_sequence(self.llm, self.api), [], []
         for prompt in prompts:
             candidate = [*current, prompt]
@@ -94,7 +94,7 @@ class BatchDecoder:
             chunks.append(current)
         return chunks
 
-    def _prefill(self, prompts: list[list[int]], on_ready: Callable[[int, int], None]) -> None:
+    def _prefill(self, prompts: list[list[int]], on_ready: Callable[[int, np.ndarray], None]) -> None:
         """Bring prompt i into sequence i + 1, in as few decodes as ``n_batch`` allows; after the decode that
         holds a prompt's last token, ``on_ready(i, logits row of that token)``."""
         shared = _shared_length(prompts)
@@ -104,9 +104,12 @@ class BatchDecoder:
         pending = [(i, shared) for i in range(len(prompts))]  # (prompt, next position to evaluate)
         while pending:
             parts, room = [], self.llm.n_batch
-            while pending and room >= 2:
-                i, start = pending.pop(0)
+            while pending:
+                i, start = pending[0]
                 end = _piece_end(start, len(prompts[i]), room)
+                if end == start:  # no room for a piece of two tokens or more: the next decode
+                    break
+                pending.pop(0)
                 parts.append((i + 1, prompts[i][start:end], start, end == len(prompts[i])))
                 if end < len(prompts[i]):
                     pending.insert(0, (i, end))
@@ -258,10 +261,12 @@ class BatchDecoder:
 
 
 def _piece_end(start: int, end: int, room: int) -> int:
-    """Where a prompt piece from ``start`` ends with at most ``room`` tokens, leaving no piece of one token."""
+    """Where a prompt piece from ``start`` ends with at most ``room`` tokens, neither it nor the rest one token
+    long (unless the whole prompt is); ``start`` when no such piece fits."""
     if end - start <= room:
-        return end
-    return start + room - 1 if end - start - room == 1 else start + room
+        return end if end - start >= 2 or room >= 2 else start
+    take = room - 1 if end - start - room == 1 else room
+    return start + take if take >= 2 else start
 
 
 def _shared_length(prompts: Sequence[list[int]]) -> int:
