@@ -346,4 +346,5 @@ class LlamaCppBackend(Backend):
             enough = 1 << (needed - 1).bit_length()  # the next power of two that holds it
             raise ConfigError(f"prompt plus answer need {needed} tokens but {self.spec} has a {n_ctx}-token "
                               f"context; shorten the instruction or pass the model option n_ctx={enough} "
-                              f"(CLI: --model-option n_ctx={enough})")
+                              f"(CLI: --model-option n_ctx={enough}; KV memory grows with n_ctx x sequences, "
+                              f"{self.options.sequences} now: add sequences=3 if it runs short)")
