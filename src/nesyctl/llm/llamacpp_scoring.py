@@ -181,9 +181,9 @@ class ChoiceScorer:
         self.llm.n_tokens = length
         self.llm._ctx.kv_cache_seq_rm(MAIN_SEQUENCE, length, -1)
 
-    def _remember(self, prefix: list[int], logits: np.ndarray | None = None) -> None:
-        if logits is None:
-            logits = np.ctypeslib.as_array(self.llm._ctx.get_logits(), shape=(self.llm.n_vocab(),))
+    def _remember(self, prefix: list[int]) -> None:
+        """Memoize the log-probs after ``prefix``, just evaluated in sequence 0 (the context's last logits)."""
+        logits = np.ctypeslib.as_array(self.llm._ctx.get_logits(), shape=(self.llm.n_vocab(),))
         self.prefix_key, self.prefix_logprobs = tuple(prefix), log_softmax(logits)
 
     @staticmethod

@@ -69,12 +69,16 @@ def known_specs() -> list[str]:
 ONE_BY_ONE_SEQUENCES = 8  # the prompt, five scored choices, a padding row and one spare
 
 
+def _in_process(spec: str) -> bool:
+    """Whether ``spec`` (stripped) names a model llama.cpp runs in this process (embedded or ``gguf:``)."""
+    return spec in embedded.EMBEDDED_MODELS or spec.partition(":")[0] == GGUF_PREFIX
+
+
 def for_one_by_one(spec: str | None, options: dict[str, Any]) -> dict[str, Any]:
     """``options`` for a caller that asks one question at a time (``nesyctl parse``, ``eval-parse``): an
     in-process model gets a KV cache of a few sequences (about 0.3 GB, not 1.5), unless ``sequences`` is given.
     Its answers are the same with any number of sequences (:mod:`nesyctl.llm.llamacpp_batch`)."""
-    spec = (spec or DEFAULT_MODEL).strip()
-    if spec in embedded.EMBEDDED_MODELS or spec.partition(":")[0] == GGUF_PREFIX:
+    if _in_process((spec or DEFAULT_MODEL).strip()):
         return {"sequences": ONE_BY_ONE_SEQUENCES, **options}
     return options
 
@@ -83,8 +87,7 @@ def get_backend(spec: str | None = None, **options: Any) -> Backend:
     """The backend for ``spec`` (default :data:`DEFAULT_MODEL`) with ``options`` (see ``nesyctl models``)."""
     spec = (spec or DEFAULT_MODEL).strip()
     prefix, separator, rest = spec.partition(":")
-    in_process = spec in embedded.EMBEDDED_MODELS or prefix == GGUF_PREFIX
-    if not in_process:
+    if not _in_process(spec):
         return _make(spec, prefix, separator, rest, options)
     key = (spec, tuple(sorted(options.items())))
     with _CACHE_LOCK:
