@@ -38,11 +38,13 @@ def _states(count: int, seed: int = 0) -> list[list[int]]:
     return [[rng.randint(0, 800) for _ in range(4)] for _ in range(count)]
 
 
-def _coordinate_requests(backend, count: int) -> list[Request]:
+def _coordinate_requests(backend, count: int, red_moved_by: int = 0) -> list[Request]:
+    """Coordinate prompts; ``red_moved_by`` px: the same episodes a step later (red moved, blue where it was)."""
     examples = CoordinateReasoner(backend)._examples
+    states = [[min(800, x_r + red_moved_by), y_r, x_b, y_b] for x_r, y_r, x_b, y_b in _states(count)]
     return [Request(prompt=coordinate_prompt(INSTRUCTIONS[i % 4], state, examples), max_tokens=24,
                     temperature=0.0, stop=("\n",), grammar=coordinate_grammar())
-            for i, state in enumerate(_states(count))]
+            for i, state in enumerate(states)]
 
 
 def _scoring_requests(backend, count: int) -> list[Request]:
@@ -94,15 +96,43 @@ def test_gemma_answers_the_same_whatever_it_evaluated_before(gemma_backend):
     assert first == second
 
 
-def test_batched_generation_writes_what_one_by_one_writes(gemma_backend):
+@pytest.mark.parametrize("model", ["gemma_backend", "nesy_backend"])
+def test_batched_generation_writes_what_one_by_one_writes(model, request):
     """40 prompts (more than one llama.cpp batch holds: 30) in lockstep answer exactly as each alone does: one KV
-    stream per sequence, decodes of equal-length parts with two logits rows at least, no one-token prompt piece
-    and the K-quant tiled matmul off (llamacpp_batch). Before, 7 to 10 of 40 answers differed near a tie."""
-    requests = _coordinate_requests(gemma_backend, 40)
-    batched = gemma_backend.execute_batch(requests)
-    alone = [gemma_backend.execute(request) for request in requests[::4]]
+    stream per sequence, decodes of equal-length parts, every run of consecutive sequences (a ubatch) with two
+    rows and two logits rows at least, no one-token prompt piece and the K-quant tiled matmul off
+    (llamacpp_batch). Before, 7 to 10 of 40 answers differed near a tie; with the adapter's F16 matrices, 3 of 40
+    (prompts 18, 27 and 29) while a lone row was still computed alone."""
+    backend = request.getfixturevalue(model)
+    requests = _coordinate_requests(backend, 40)
+    batched = backend.execute_batch(requests)
+    alone = [backend.execute(request) for request in requests[::3]]
     assert all(parse_coordinates(response.text) is not None for response in batched)
-    assert [response.text for response in alone] == [response.text for response in batched[::4]]
+    assert [response.text for response in alone] == [response.text for response in batched[::3]]
+
+
+def test_the_next_batch_continues_each_episodes_cells_and_answers_as_alone(gemma_backend, monkeypatch):
+    """A lockstep batch leaves its sequences held; the next step's prompts (red moved) continue them, evaluating
+    from red's coordinates on instead of from what all prompts share, and still answer as each alone does - also
+    after a scoring call has cut the cells (llama-cpp-python's eval cuts every sequence)."""
+    decoder = gemma_backend.loaded.batch
+    places: list[list[tuple[int, int]]] = []
+
+    def spy(prompts):  # the real placement, recorded
+        places.append(type(decoder)._place(decoder, prompts))
+        return places[-1]
+
+    monkeypatch.setattr(decoder, "_place", spy)
+    gemma_backend.execute_batch(_coordinate_requests(gemma_backend, 12))
+    moved = _coordinate_requests(gemma_backend, 12, red_moved_by=37)
+    batched = gemma_backend.execute_batch(moved)
+    before_red = [len(gemma_backend._tokenize(r.prompt[:r.prompt.rindex(" red ")])) for r in moved]
+    assert all(start >= head for (_, start), head in zip(places[-1], before_red, strict=True))
+    gemma_backend.execute(_scoring_requests(gemma_backend, 1)[0])
+    later = _coordinate_requests(gemma_backend, 12, red_moved_by=74)
+    again = gemma_backend.execute_batch(later)
+    assert [gemma_backend.execute(r).text for r in moved[::3]] == [r.text for r in batched[::3]]
+    assert [gemma_backend.execute(r).text for r in later[::3]] == [r.text for r in again[::3]]
 
 
 def test_scoring_in_a_batch_is_scoring_alone(smollm2_backend):

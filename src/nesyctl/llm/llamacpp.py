@@ -67,7 +67,7 @@ class LlamaCppOptions(Options):
 
     n_ctx: int = Field(DEFAULT_CONTEXT, ge=MIN_CONTEXT, description="context window in tokens, per sequence")
     sequences: int = Field(SCORING_SEQUENCES, ge=3, le=256, description="KV sequences, one stream each: the prompt, "
-                           "up to sequences - 2 prompts decoded in lockstep, a padding row (KV memory grows with "
+                           "up to sequences - 2 prompts decoded in lockstep, a spare (KV memory grows with "
                            "sequences x n_ctx: about 1.5 GB for an embedded model at the defaults)")
     n_threads: int = Field(default_factory=default_threads, ge=1,
                            description=f"threads for generation (default: all cores, or ${THREADS_ENV})")

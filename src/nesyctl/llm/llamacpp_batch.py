@@ -5,7 +5,9 @@ decode is bound by reading the weights, and a batch of one token from each of 20
 than one. For a batch of prompts, :class:`BatchDecoder`
 
 1. keeps their longest common token prefix in sequence 0 (the warm cache the sequential path uses too) and
-   copies it into sequences 1..B, each its own KV stream;
+   copies it into sequences 1..B, each its own KV stream - or, for a prompt that a sequence kept from an
+   earlier batch holds more of (the same episode's previous prompt, up to the state's last numbers), reuses
+   that sequence's cells;
 2. evaluates every prompt's own suffix in as few ``llama_decode`` calls as ``n_batch`` allows, with logits
    at each prompt's last token only;
 3. then either reads the next-token log-probabilities (scoring, first token of each choice) or generates,
@@ -14,20 +16,25 @@ than one. For a batch of prompts, :class:`BatchDecoder`
    pick); text the grammar forces (``{"x": ``) is fed in with that token instead of generated, and a sequence
    ends as soon as its grammar is complete.
 
-Sequences 1..B never outlive one call. A batch that would not fit the context or the sequence ids is split.
+Sequences 1..B outlive a call (``held``: the tokens each holds, checked against llama.cpp's cells before use,
+since the scorer and llama-cpp-python's own ``eval`` cut them). A batch that would not fit the context or the
+sequence ids is split.
 
 A batch of one (the sequential path) goes the same way, so the two decide alike when every token's logits are
-the same whatever else a decode holds. llama.cpp's kernels make that so under four rules kept here: each
-decode holds the same number of tokens of each sequence in it (llama.cpp would split it otherwise), at least
-two rows in all and at least two logits rows (a matrix product of one column takes other kernels: a decode of
-one sequence asks for logits at its last two tokens, or gets a padding row in the context's last sequence), no prompt
-piece of one token, and the K-quant tiled matmul off (:data:`TILED_MATMUL_ENV`). Measured: 40 of 40
-coordinate answers identical to one by one for gemma3-270m and smollm2 (docs/sweeps.md).
+the same whatever else a decode holds. llama.cpp computes a decode as ubatches: with a KV stream per sequence,
+each ubatch is a run of consecutive sequence ids holding the same number of tokens of each. Its kernels then
+give every row the same numbers under four rules kept here: each decode holds parts of one length; every run
+has at least two rows and two logits rows (a matrix product of one column takes other kernels - the adapter's
+F16 matrices too: a lone one-token part gets a padding row in the sequence next to it, a run with one logits
+row asks for logits at its previous token); no prompt piece of one token; and the K-quant tiled matmul off
+(:data:`TILED_MATMUL_ENV`). Measured: 40 of 40 coordinate answers identical to one by one for gemma3-270m,
+gemma3-270m-nesy and smollm2 (docs/sweeps.md).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import contextlib
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -58,9 +65,9 @@ class BatchDecoder:
     def __init__(self, llm: Any, llama_cpp: Any, scorer: ChoiceScorer) -> None:
         self.llm, self.api, self.scorer = llm, llama_cpp, scorer
         self.memory = scorer.memory
-        self.width = scorer.n_sequences - 2  # sequences 1..width carry the batch, the last one pads
-        self.pad = scorer.n_sequences - 1
+        self.width = scorer.n_sequences - 2  # sequences 1..width carry the batch (the last: a neighbour to pad)
         self.characters = character_tokens(llm)  # for the text a grammar forces (None: never fast-forward)
+        self.held: dict[int, np.ndarray] = {}  # sequence -> the tokens its cells hold, least recently used first
 
     # ---- public ------------------------------------------------------------------------------------------
 
@@ -94,14 +101,13 @@ class BatchDecoder:
             chunks.append(current)
         return chunks
 
-    def _prefill(self, prompts: list[list[int]], on_ready: Callable[[int, np.ndarray], None]) -> None:
-        """Bring prompt i into sequence i + 1, in as few decodes as ``n_batch`` allows; after the decode that
-        holds a prompt's last token, ``on_ready(i, logits row of that token)``."""
-        shared = _shared_length(prompts)
-        self._main_to(prompts[0][:shared])
-        for i in range(len(prompts)):
-            copy_sequence(self.api, self.memory, MAIN_SEQUENCE, i + 1, shared)
-        pending = [(i, shared) for i in range(len(prompts))]  # (prompt, next position to evaluate)
+    def _prefill(self, prompts: list[list[int]], on_ready: Callable[[int, np.ndarray], None]) -> list[int]:
+        """Bring each prompt into a sequence of its own (:meth:`_place`), in as few decodes as ``n_batch``
+        allows; after the decode that holds prompt i's last token, ``on_ready(i, logits row of that token)``.
+        Returns each prompt's sequence."""
+        places = self._place(prompts)
+        prompt_of = {sequence: i for i, (sequence, _) in enumerate(places)}
+        pending = [(i, start) for i, (_, start) in enumerate(places)]  # (prompt, next position to evaluate)
         while pending:
             parts, room = [], self.llm.n_batch
             while pending:
@@ -110,12 +116,57 @@ class BatchDecoder:
                 if end == start:  # no room for a piece of two tokens or more: the next decode
                     break
                 pending.pop(0)
-                parts.append((i + 1, prompts[i][start:end], start, end == len(prompts[i])))
+                parts.append((places[i][0], prompts[i][start:end], start, end == len(prompts[i])))
                 if end < len(prompts[i]):
                     pending.insert(0, (i, end))
                 room -= end - start
             for sequence, row in self._decode(parts).items():
-                on_ready(sequence - 1, row)
+                on_ready(prompt_of[sequence], row)
+        return [sequence for sequence, _ in places]
+
+    def _place(self, prompts: list[list[int]]) -> list[tuple[int, int]]:
+        """(sequence, first position to evaluate) for each prompt: a held sequence whose tokens begin with more
+        of the prompt than all the prompts share (its later cells cut), else a fresh one given the shared part
+        from sequence 0. Each prompt keeps two tokens or more to evaluate."""
+        self._drop_changed()
+        shared = _shared_length(prompts)
+        places: list[tuple[int, int]] = []  # sequence 0: not placed yet
+        fresh: list[int] = []
+        for i, prompt in enumerate(prompts):
+            tokens, best, reach = np.asarray(prompt, dtype=np.intc), 0, shared
+            taken = {sequence for sequence, _ in places}
+            for sequence, held in self.held.items():
+                common = min(_common_length(held, tokens), len(prompt) - 2)
+                if common > reach and sequence not in taken:
+                    best, reach = sequence, common
+            places.append((best, reach))
+            if not best:
+                fresh.append(i)
+        for sequence, reach in places:
+            if sequence:
+                self.api.llama_memory_seq_rm(self.memory, sequence, reach, -1)
+                self.held[sequence] = self.held.pop(sequence)[:reach]
+        if fresh:
+            head = _shared_length([prompts[i] for i in fresh])
+            self._main_to(prompts[fresh[0]][:head])
+            used = {sequence for sequence, _ in places}
+            free = [s for s in range(1, self.width + 1) if s not in self.held] + [s for s in self.held if s not in used]
+            for i, sequence in zip(fresh, free[:len(fresh)], strict=True):
+                copy_sequence(self.api, self.memory, MAIN_SEQUENCE, sequence, head)
+                self.held.pop(sequence, None)
+                self.held[sequence] = np.asarray(prompts[i][:head], dtype=np.intc)
+                places[i] = (sequence, head)
+        return places
+
+    def _drop_changed(self) -> None:
+        """Forget held sequences whose cells no longer match what they held (cut or reused by other code)."""
+        for sequence in list(self.held):
+            if self.api.llama_memory_seq_pos_max(self.memory, sequence) != len(self.held[sequence]) - 1:
+                self._drop(sequence)
+
+    def _drop(self, sequence: int) -> None:
+        self.api.llama_memory_seq_rm(self.memory, sequence, -1, -1)
+        self.held.pop(sequence, None)
 
     def _chunk_logprobs(self, prefixes: list[list[int]]) -> list[np.ndarray]:
         rows: dict[int, np.ndarray] = {}
@@ -123,10 +174,8 @@ class BatchDecoder:
         def read(i: int, row: np.ndarray) -> None:
             rows[i] = log_softmax(row)
 
-        try:
+        with self._keeping():
             self._prefill(prefixes, read)
-        finally:
-            self._release(len(prefixes))
         return [rows[i] for i in range(len(prefixes))]
 
     def _generate_chunk(self, prompts: list[list[int]], gbnf: str | None, max_tokens: int,
@@ -162,17 +211,20 @@ class BatchDecoder:
                 extend(i, [token])
 
         try:
-            for i in range(len(prompts)):
-                extend(i, [])
-            self._prefill([prompt + output for prompt, output in zip(prompts, outputs, strict=True)], sample)
-            while live := [i for i in range(len(prompts)) if finished[i] is None]:
-                parts = [(i + 1, feed[i], len(prompts[i]) + len(outputs[i]) - len(feed[i]), True) for i in live]
-                for sequence, row in self._decode(parts).items():
-                    sample(sequence - 1, row)
+            with self._keeping():
+                for i in range(len(prompts)):
+                    extend(i, [])
+                sequences = self._prefill([prompt + output for prompt, output in zip(prompts, outputs, strict=True)],
+                                          sample)
+                prompt_of = {sequence: i for i, sequence in enumerate(sequences)}
+                while live := [i for i in range(len(prompts)) if finished[i] is None]:
+                    parts = [(sequences[i], feed[i], len(prompts[i]) + len(outputs[i]) - len(feed[i]), True)
+                             for i in live]
+                    for sequence, row in self._decode(parts).items():
+                        sample(prompt_of[sequence], row)
         finally:
             for sampler in samplers:
                 sampler.close()
-            self._release(len(prompts))
         return [Generated(self._text(prompt, tokens, stop), reason or "length")
                 for prompt, tokens, reason in zip(prompts, outputs, finished, strict=True)]
 
@@ -199,44 +251,78 @@ class BatchDecoder:
         return rows
 
     def _decode_group(self, group: list[tuple[int, list[int], int, bool]]) -> dict[int, int]:
-        """One decode of parts of equal length, with at least two rows and two logits rows (see the module's
-        rules); the batch index of each requested logits row, by sequence."""
+        """One decode of parts of equal length; the batch index of each requested logits row, by sequence.
+
+        With a KV stream per sequence, llama.cpp computes each run of consecutive sequence ids as a ubatch of
+        its own. Every run gets at least two rows and two logits rows (the module's rules): a lone one-token part
+        gets a padding row in the sequence next to it, removed after the decode."""
+        parts = sorted(group, key=lambda part: part[0])
+        pads = self._pads(parts)
         batch = self.llm._batch.batch
-        count, wanted = 0, {}
-        for sequence, tokens, start, want in group:
+        count, wanted, run_starts = 0, {}, []
+        entries = sorted([*parts, *((sequence, [parts[0][1][0]], position, True) for sequence, position in pads)],
+                         key=lambda entry: entry[0])
+        for number, (sequence, tokens, start, want) in enumerate(entries):
+            if not number or entries[number - 1][0] != sequence - 1:
+                run_starts.append(count)
             for offset, token in enumerate(tokens):
                 last = want and offset == len(tokens) - 1
                 ChoiceScorer._put(batch, count, token, start + offset, [sequence], last)
-                if last:
+                if last and (sequence, start) not in pads:
                     wanted[sequence] = count
                 count += 1
-        padded = count == 1
-        if padded:
-            ChoiceScorer._put(batch, count, batch.token[0], 0, [self.pad], True)
-            count += 1
-        outputs, index = len(wanted) + padded, count - 1
-        while outputs < 2:  # logits at the last rows too, until two rows have them
-            outputs += not batch.logits[index]
-            batch.logits[index] = True
-            index -= 1
+        for first, end in zip(run_starts, [*run_starts[1:], count], strict=True):
+            outputs, index = sum(bool(batch.logits[i]) for i in range(first, end)), end - 1
+            while outputs < 2 and index >= first:  # logits at the run's last rows too, until two have them
+                outputs += not batch.logits[index]
+                batch.logits[index] = True
+                index -= 1
         batch.n_tokens = count
         try:
             self.llm._ctx.decode(self.llm._batch)
         finally:
-            if padded:
-                self.api.llama_memory_seq_rm(self.memory, self.pad, -1, -1)
+            for sequence, position in pads:
+                self.api.llama_memory_seq_rm(self.memory, sequence, position, -1)
+        for sequence, tokens, start, _ in parts:
+            if sequence in self.held:
+                self.held[sequence] = np.concatenate([self.held[sequence][:start], tokens]).astype(np.intc)
         return wanted
+
+    def _pads(self, parts: list[tuple[int, list[int], int, bool]]) -> list[tuple[int, int]]:
+        """(sequence, position) of a padding row for each one-token part that no part of a neighbouring
+        sequence joins: in the next sequence (or the one before) with room, after its last cell."""
+        if len(parts[0][1]) > 1:
+            return []
+        occupied, pads = {part[0] for part in parts}, []
+        n_ctx = context_per_sequence(self.llm, self.api)
+        for sequence in sorted(occupied):
+            if sequence - 1 in occupied or sequence + 1 in occupied:
+                continue
+            for neighbour in (sequence + 1, sequence - 1):
+                position = int(self.api.llama_memory_seq_pos_max(self.memory, neighbour)) + 1
+                if 0 <= neighbour < self.scorer.n_sequences and neighbour not in occupied and position < n_ctx:
+                    occupied.add(neighbour)
+                    pads.append((neighbour, position))
+                    break
+        return pads
 
     def _logits(self, index: int, copy: bool = True) -> np.ndarray:
         row = np.ctypeslib.as_array(self.api.llama_get_logits_ith(self.llm._ctx.ctx, index),
                                     shape=(self.llm.n_vocab(),))
         return row.copy() if copy else row
 
-    def _release(self, count: int) -> None:
-        """Drop the batch's sequences; the context's last logits are no longer sequence 0's."""
-        for sequence in range(MAIN_SEQUENCE + 1, MAIN_SEQUENCE + 1 + count):
-            self.api.llama_memory_seq_rm(self.memory, sequence, -1, -1)
-        self.llm._requires_eval = True
+    @contextlib.contextmanager
+    def _keeping(self) -> Iterator[None]:
+        """Around a batch: the sequences stay held after it, all dropped if it fails midway (their cells are then
+        unknown); either way the context's last logits are no longer sequence 0's."""
+        try:
+            yield
+        except BaseException:
+            for sequence in list(self.held):
+                self._drop(sequence)
+            raise
+        finally:
+            self.llm._requires_eval = True
 
     def _main_to(self, prefix: list[int]) -> None:
         """Make sequence 0 hold exactly ``prefix`` (evaluating only what the cache lacks, never one token alone)."""
@@ -267,6 +353,13 @@ def _piece_end(start: int, end: int, room: int) -> int:
         return end if end - start >= 2 or room >= 2 else start
     take = room - 1 if end - start - room == 1 else room
     return start + take if take >= 2 else start
+
+
+def _common_length(first: np.ndarray, second: np.ndarray) -> int:
+    """Length of the longest common prefix of two token arrays."""
+    length = min(len(first), len(second))
+    differ = np.flatnonzero(first[:length] != second[:length])
+    return int(differ[0]) if len(differ) else length
 
 
 def _shared_length(prompts: Sequence[list[int]]) -> int:

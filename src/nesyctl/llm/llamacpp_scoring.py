@@ -26,7 +26,7 @@ import numpy as np
 from nesyctl.llm.base import longest_common_prefix
 
 SCORING_SEQUENCES = 32  # KV sequences per context (default): 0 for the prompt, then choices or batched prompts,
-MAIN_SEQUENCE = 0  # and the last one for the padding row of a decode that would have one row (llamacpp_batch)
+MAIN_SEQUENCE = 0  # and a spare last one, where a padding row may go (llamacpp_batch)
 # llama.cpp's K-quant "tiled" matmul takes batches of 8 rows or more and ggml's dot products the rest, which sum
 # in another order: a prompt's logits then depended on how many tokens each decode held. Off, every K-quant
 # matmul takes the dot products (read once per process, before the first matmul; a user's setting is kept).

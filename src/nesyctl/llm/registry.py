@@ -66,7 +66,7 @@ def known_specs() -> list[str]:
     return [*embedded.EMBEDDED_MODELS, f"{GGUF_PREFIX}:PATH[{LORA_MARKER}ADAPTER]", *servers, "openai:BASE_URL#MODEL"]
 
 
-ONE_BY_ONE_SEQUENCES = 8  # the prompt, five scored choices, a padding row and one spare
+ONE_BY_ONE_SEQUENCES = 8  # the prompt, five scored choices and two spares (padding rows go next to a sequence)
 
 
 def _in_process(spec: str) -> bool:
