@@ -47,6 +47,7 @@ GEMMA3_270M_NESY = EmbeddedModel(
     "`nesyctl specialize` on generated instructions); bare prompt, no examples", adapter="gemma3-270m-nesy.gguf",
     task_adapters=(("program", "gemma3-270m-nesy-program.gguf"),))
 EMBEDDED_MODELS = {model.name: model for model in (GEMMA3_270M_NESY, SMOLLM2, GEMMA3_270M)}
+DEFAULT_MODEL = GEMMA3_270M_NESY.name  # the embedded default: Gemma 3 270M with nesyctl's relation adapter (README)
 ADAPTER_DIR = Path(__file__).parent / "adapters"
 ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "a5c7dea466fcec5c1f05dded3e234f920bb5ac346e17398089d829abd166b5a3",
                   "gemma3-270m-nesy-program.gguf": "c42a2e3dae8025d0f7615a351cb7d4b2156d0fde3205db206b5c034a067f50e6"}

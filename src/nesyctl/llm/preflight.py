@@ -188,7 +188,6 @@ def _write_atomic(path: Path, text: str) -> None:
 
 def install_check() -> ProbeResult:
     """The install's self-check: the default model probed afresh in a child process."""
-    from nesyctl.llm.embedded import adapter_path, model_path
-    from nesyctl.llm.registry import DEFAULT_MODEL
+    from nesyctl.llm.embedded import DEFAULT_MODEL, adapter_path, model_path
 
     return probe_in_child(model_path(DEFAULT_MODEL), adapter_path(DEFAULT_MODEL), label=DEFAULT_MODEL)

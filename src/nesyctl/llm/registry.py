@@ -25,11 +25,11 @@ from typing import Any
 from nesyctl.errors import ModelNotFoundError
 from nesyctl.llm import embedded
 from nesyctl.llm.base import Backend
+from nesyctl.llm.embedded import DEFAULT_MODEL
 from nesyctl.llm.llamacpp import LlamaCppBackend
 from nesyctl.llm.openai_compat import OLLAMA_PORT, OpenAICompatBackend
 from nesyctl.llm.presets import PRESETS, normalize_base_url
 
-DEFAULT_MODEL = "gemma3-270m-nesy"  # the embedded default: Gemma 3 270M with nesyctl's relation adapter (README)
 LORA_MARKER = "?lora="  # gguf:BASE.gguf?lora=ADAPTER.gguf applies a LoRA adapter to a GGUF file
 GGUF_PREFIX = "gguf"
 OPENAI_MODEL_SEPARATOR = "#"
