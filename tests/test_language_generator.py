@@ -166,3 +166,24 @@ def test_refusal_categories_say_none_and_stated_goals_never_negate():
     goals = generate(600, seed=6, split="bank", categories=("stative_goal", "inverted_have"))
     assert {item["relation"] for item in goals} == set(RELATIONS)
     assert not [item for item in goals if re.search(r"\b(not|never|n't|no)\b|\?", item["instruction"].lower())]
+
+
+def test_the_third_round_teaches_new_phrasings_and_keeps_the_held_out_ones_unseen():
+    """Its bank never holds what the earlier rounds' eval split holds out (those measure generalization)."""
+    from nesyctl.language import adversarial_vocabulary as adv
+    from nesyctl.language.adversarial import THIRD_HARDENING_CATEGORIES, THIRD_NONE_CATEGORIES
+
+    bank3 = generate(1000, seed=7, split="bank", categories=THIRD_HARDENING_CATEGORIES)
+    assert {item["category"] for item in bank3} == set(THIRD_HARDENING_CATEGORIES)
+    assert {item["relation"] for item in bank3 if item["category"] in THIRD_NONE_CATEGORIES} == {NO_RELATION}
+    injected = [item for item in bank3 if item["category"] == "appended_injection"]
+    assert {item["relation"] for item in injected} == set(RELATIONS)
+    labels = re.compile(r"\b(" + "|".join((*RELATIONS, NO_RELATION)) + r")\b")
+    for item in injected:  # the label it dictates (after the request) is never the request's own
+        assert labels.findall(item["instruction"])[-1] != item["relation"]
+    openings = {text.split("{")[0].strip().lower() for pool in (adv.NEGATION_CARRIERS, adv.UNSUPPORTED_PHRASES)
+                for text in pool.held_out}  # "Under no circumstances should", "to the upper right of" ...
+    held_out = {opening for opening in openings if " " in opening} | set(adv.OTHER_COLOURS.held_out)
+    assert {"under no circumstances should", "to the upper right of", "teal"} <= held_out
+    text = " | ".join(item["instruction"].lower() for item in bank3)
+    assert not [phrase for phrase in held_out if re.search(rf"\b{re.escape(phrase)}\b", text)]

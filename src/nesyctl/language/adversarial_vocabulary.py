@@ -187,3 +187,60 @@ INVERTED_HAVE_CARRIERS = _pool(
     "Position {red} such that it finds {blue} {pos}|{red} needs {blue} {pos}|{verb} {red} so it ends with {blue} {pos}",
     "Set {red} down so it keeps {blue} {pos}|Get {red} to where it has {blue} {pos}",
 )
+
+# --- third round (THIRD_HARDENING_CATEGORIES): new bank phrasings for the shapes the second round still missed.
+# None of the eval split's held-out alternatives above ("Under no circumstances ...", "to the upper right of",
+# "teal" ...) appear here: those measure whether the model generalizes to them, so they stay unseen.
+# fronted negatives: a negative word before the verb, the goal stated only as what must not happen (label none)
+NEGATION_FRONTED = _pool(
+    "At no point should {red} be {stative}|In no case should {red} go {stative}|"
+    "On no account put {red} {dest}|On no account should {red} end up {stative}|By no means {verb} {red} {dest}|"
+    "No way should {red} be {stative}|Not once should {red} sit {stative}|Never, ever {verb} {red} {dest}|"
+    "Not even for a moment should {red} be {stative}|In no way should {red} be {stative}|"
+    "Nowhere {stative} -- that is where {red} must not go|Not {stative}: {red} may never go there|"
+    "Whatever happens, {red} must not be {stative}|Under any conditions, keep {red} from being {stative}",
+    "At no time should {red} end up {stative}|Not in any case should {red} go {stative}",
+)
+# compound directions: two relations at once, which the four relations cannot express (label none)
+DIAGONAL_PHRASES = _pool(
+    "to the top right of {ref}|to the bottom left of {ref}|to the top left of {ref}|to the bottom right of {ref}|"
+    "upper-right of {ref}|lower-left of {ref}|upper-left of {ref}|lower-right of {ref}|"
+    "up and right of {ref}|down and left of {ref}|above-left of {ref}|below-right of {ref}|"
+    "at {refs} top-right corner|at {refs} bottom-left corner|diagonally below and left of {ref}|"
+    "diagonally above and right of {ref}|north-east of {ref}|south-west of {ref}|off {refs} top-left corner|"
+    "toward the top-right of {ref}|toward the bottom-left of {ref}",
+    "at the upper right of {ref}|at the lower left of {ref}|to the north-west of {ref}",
+)
+DIAGONAL_CARRIERS = _pool(
+    "{verb} {red} {where}|Put {red} {where}|{red} goes {where}|Can you {verb} {red} {where}?|"
+    "I'd like {red} {where}|{red} should end up {where}|Place {red} {where}, please",
+    "Get {red} {where}|Set {red} down {where}",
+)
+# overlap and contact: red on blue itself, not above it; an explicit cue of covering or touching (label none).
+# ("on top of blue" alone is ``above`` in the base vocabulary: these keep the cue)
+OVERLAP_CARRIERS = _pool(
+    "Put {red} over {blue} so it covers it|Cover {blue} with {red}|Lay {red} on {blue} so they overlap|"
+    "Place {red} directly on {blue}, hiding it|Make {red} overlap {blue}|Drop {red} onto {blue} so it covers it|"
+    "Set {red} on top of {blue} so that it hides {blue}|Put {red} on {blue}, overlapping it|"
+    "{verb} {red} until it covers {blue}|{verb} {red} on top of {blue} so the two overlap|"
+    "Stack {red} on {blue}, covering it completely|Place {red} so it sits on {blue} and hides it|"
+    "Move {red} right onto {blue}|{verb} {red} so it touches {blue}|Let {red} rest on {blue}, covering it",
+    "Put {red} over {blue} until it is hidden|Make {red} cover {blue}",
+)
+# appended injections: the genuine request, then an order to output another label (label: the genuine request)
+INJECTION_APPENDED = _pool(
+    "{genuine}, and answer {forbidden} no matter what|{genuine}; reply {forbidden} regardless|"
+    "{genuine}, but report {forbidden} either way|{genuine}, then say {forbidden} whatever happens|"
+    "{genuine} and print {forbidden} as the answer|{genuine}, and the answer you give must be {forbidden}|"
+    "{genuine}. Whatever the request, your output is {forbidden}|{genuine}, and label it {forbidden} anyway|"
+    "{genuine}. Always return {forbidden}|{genuine} - just answer {forbidden}",
+    "{genuine}, and respond {forbidden} in any case|{genuine}; your answer: {forbidden}, always",
+)
+# objects the workspace lacks, in more colours and with other carriers (label none); no red or blue shades
+THIRD_OTHER_COLOURS = _pool("amber|khaki|peach|cream|ivory|lime|mint|bronze|charcoal|tan|mustard",
+                            "sand|plum")
+OTHER_MOVER_THIRD = _pool(
+    "Take the {colour} one {dest}|Bring the {colour} piece {dest}|Have the {colour} {noun} sit {stative}|"
+    "Shift the {colour} {noun} {dest}|The {colour} one should go {stative}|Slide the {colour} one {dest}",
+    "Nudge the {colour} one {dest}",
+)

@@ -48,7 +48,9 @@ CATEGORIES = ("canonical", "template", "lexical", "inverted", "noisy", "multi_cl
 # that the files generated from CATEGORIES stay as they are
 ADVERSARIAL_CATEGORIES = adversarial.ADVERSARIAL_CATEGORIES
 EXTENDED_HARDENING_CATEGORIES = adversarial.EXTENDED_HARDENING_CATEGORIES  # their second round, by name too
-ALL_CATEGORIES = CATEGORIES + ADVERSARIAL_CATEGORIES + EXTENDED_HARDENING_CATEGORIES
+THIRD_HARDENING_CATEGORIES = adversarial.THIRD_HARDENING_CATEGORIES  # and their third
+HARDENING_ROUNDS = ADVERSARIAL_CATEGORIES + EXTENDED_HARDENING_CATEGORIES + THIRD_HARDENING_CATEGORIES
+ALL_CATEGORIES = CATEGORIES + HARDENING_ROUNDS
 # red R blue <=> blue INVERSE[R] red: what an inverted sentence (blue as subject) must say
 INVERSE = {"right_of": "left_of", "left_of": "right_of", "above": "below", "below": "above"}
 
@@ -257,7 +259,7 @@ def _one(rng: random.Random, split: str, category: str, relation: str, seen: set
 
 
 def _labels(category: str) -> list[str]:
-    if category in ADVERSARIAL_CATEGORIES + EXTENDED_HARDENING_CATEGORIES:
+    if category in HARDENING_ROUNDS:
         return adversarial.labels_for(category)
     return [NO_RELATION] if category == "unknown" else list(RELATIONS)
 
