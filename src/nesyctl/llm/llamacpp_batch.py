@@ -1,8 +1,9 @@
 """Many prompts in one llama.cpp context at once: each in its own KV sequence, decoded in lockstep.
 
-A sweep's episodes are independent, so their decisions can share the model's forward passes: a single-token
-decode is bound by reading the weights, and a batch of one token from each of 20 sequences costs little more
-than one. For a batch of prompts, :class:`BatchDecoder`
+A sweep's episodes are independent, so their decisions can share the model's forward passes: where a
+single-token decode is bound by reading the weights, a batch of one token from each of 20 sequences costs little
+more than one (where it is bound by arithmetic, as on a 2-core AVX2 CPU, nearly 20 times one: docs/sweeps.md).
+For a batch of prompts, :class:`BatchDecoder`
 
 1. keeps their longest common token prefix in sequence 0 (the warm cache the sequential path uses too) and
    copies it into sequences 1..B, each its own KV stream - or, for a prompt that a sequence kept from an
