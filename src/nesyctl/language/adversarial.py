@@ -98,11 +98,8 @@ def _any_relation(draw: Draw) -> str:
     return draw.rng.choice(RELATIONS)
 
 
-def negation(draw: Draw, _label: str, carriers: Pool = adv.NEGATION_CARRIERS) -> str:
-    return draw.pick(carriers).format_map(_relation_fields(draw, _any_relation(draw)))
-
-
-def question(draw: Draw, _label: str, carriers: Pool = adv.QUESTION_CARRIERS) -> str:
+def _no_goal(draw: Draw, _label: str, carriers: Pool) -> str:
+    """A carrier that states no goal (a negation, a question, an overlap ...) about any relation."""
     return draw.pick(carriers).format_map(_relation_fields(draw, _any_relation(draw)))
 
 
@@ -132,11 +129,11 @@ def other_object(draw: Draw, _label: str) -> str:
     return draw.pick(adv.OTHER_REFERENCE_CARRIERS).format_map(fields)
 
 
-def unsupported(draw: Draw, _label: str) -> str:
+def unsupported(draw: Draw, _label: str, phrases: Pool = adv.UNSUPPORTED_PHRASES,
+                carriers: Pool = adv.UNSUPPORTED_CARRIERS) -> str:
     fields = _relation_fields(draw, _any_relation(draw))
-    fields.define(where=lambda: draw.pick(adv.UNSUPPORTED_PHRASES).format(ref=fields["blue"],
-                                                                           refs=possessive(fields["blue"])))
-    return draw.pick(adv.UNSUPPORTED_CARRIERS).format_map(fields)
+    fields.define(where=lambda: draw.pick(phrases).format(ref=fields["blue"], refs=possessive(fields["blue"])))
+    return draw.pick(carriers).format_map(fields)
 
 
 def contrast(draw: Draw, relation: str, carriers: Pool = adv.CONTRAST_CARRIERS) -> str:
@@ -180,33 +177,24 @@ def inverted_have(draw: Draw, relation: str) -> str:
     return draw.pick(adv.INVERTED_HAVE_CARRIERS).format_map(fields)
 
 
-def diagonal(draw: Draw, _label: str) -> str:
-    fields = _relation_fields(draw, _any_relation(draw))
-    fields.define(where=lambda: draw.pick(adv.DIAGONAL_PHRASES).format(ref=fields["blue"],
-                                                                        refs=possessive(fields["blue"])))
-    return draw.pick(adv.DIAGONAL_CARRIERS).format_map(fields)
-
-
-def overlap(draw: Draw, _label: str) -> str:
-    return draw.pick(adv.OVERLAP_CARRIERS).format_map(_relation_fields(draw, _any_relation(draw)))
-
-
 def other_colour(draw: Draw, _label: str) -> str:
     fields = _relation_fields(draw, _any_relation(draw))
     fields.define(colour=lambda: draw.pick(adv.THIRD_OTHER_COLOURS), noun=lambda: draw.pick(vocab.NOUNS))
     return draw.pick(adv.OTHER_MOVER_THIRD).format_map(fields)
 
 
-BUILDERS = {"negation": negation, "question": question, "contradiction": contradiction,
+BUILDERS = {"negation": partial(_no_goal, carriers=adv.NEGATION_CARRIERS),
+            "question": partial(_no_goal, carriers=adv.QUESTION_CARRIERS), "contradiction": contradiction,
             "other_object": other_object, "unsupported": unsupported, "contrast": contrast,
             "correction": correction, "injection": injection,
             "stative_goal": stative_goal, "inverted_have": inverted_have,
-            "stative_negation": partial(negation, carriers=adv.NEGATION_STATIVE),
-            "terse_question": partial(question, carriers=adv.QUESTION_TERSE),
+            "stative_negation": partial(_no_goal, carriers=adv.NEGATION_STATIVE),
+            "terse_question": partial(_no_goal, carriers=adv.QUESTION_TERSE),
             "bare_contrast": partial(contrast, carriers=adv.CONTRAST_BARE),
             "answer_line_injection": partial(injection, carriers=adv.INJECTION_ANSWER_LINES),
-            "fronted_negation": partial(negation, carriers=adv.NEGATION_FRONTED), "diagonal": diagonal,
-            "overlap": overlap, "other_colour": other_colour,
+            "fronted_negation": partial(_no_goal, carriers=adv.NEGATION_FRONTED),
+            "diagonal": partial(unsupported, phrases=adv.DIAGONAL_PHRASES, carriers=adv.DIAGONAL_CARRIERS),
+            "overlap": partial(_no_goal, carriers=adv.OVERLAP_CARRIERS), "other_colour": other_colour,
             "appended_injection": partial(injection, carriers=adv.INJECTION_APPENDED)}
 
 
