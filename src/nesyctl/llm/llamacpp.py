@@ -36,7 +36,6 @@ from nesyctl.llm.llamacpp_scoring import (
     SCORING_SEQUENCES,
     TILED_MATMUL_ENV,
     ChoiceScorer,
-    context_per_sequence,
     multi_sequence_context,
     patched_defaults,
     split_choices,
@@ -142,8 +141,8 @@ def load_model(path: Path, options: LlamaCppOptions, label: str | None = None) -
                 raise ModelNotFoundError(f"cannot load {what}GGUF model {path}: {error}") from None
             specialization = adapter_metadata.get(SPECIALIZATION_KEY)
             scorer = ChoiceScorer(llm, llama_cpp)
-            _MODELS[key] = _LoadedModel(llm=llm, scorer=scorer, batch=BatchDecoder(llm, llama_cpp, scorer),
-                                        n_ctx=context_per_sequence(llm, llama_cpp),
+            batch = BatchDecoder(llm, llama_cpp, scorer)
+            _MODELS[key] = _LoadedModel(llm=llm, scorer=scorer, batch=batch, n_ctx=batch.n_ctx,
                                         specialization=specialization if isinstance(specialization, str) else None)
         return _MODELS[key]
 

@@ -67,6 +67,7 @@ class BatchDecoder:
         self.llm, self.api, self.scorer = llm, llama_cpp, scorer
         self.memory = scorer.memory
         self.width = scorer.n_sequences - 2  # sequences 1..width carry the batch (the last: a neighbour to pad)
+        self.n_ctx = context_per_sequence(llm, llama_cpp)  # the tokens one sequence holds (fixed at load)
         self.characters = character_tokens(llm)  # for the text a grammar forces (None: never fast-forward)
         self.held: dict[int, np.ndarray] = {}  # sequence -> the tokens its cells hold, least recently used first
 
@@ -91,10 +92,10 @@ class BatchDecoder:
 
     def _chunks(self, prompts: Sequence[list[int]], extra_tokens: int) -> list[list[list[int]]]:
         """Consecutive groups that fit the sequence ids and each sequence's context."""
-        n_ctx, chunks, current = context_per_sequence(self.llm, self.api), [], []
+        chunks, current = [], []
         for prompt in prompts:
             candidate = [*current, prompt]
-            if current and (len(candidate) > self.width or len(prompt) + extra_tokens > n_ctx):
+            if current and (len(candidate) > self.width or len(prompt) + extra_tokens > self.n_ctx):
                 chunks.append(current)
                 candidate = [prompt]
             current = candidate
@@ -257,11 +258,11 @@ class BatchDecoder:
         With a KV stream per sequence, llama.cpp computes each run of consecutive sequence ids as a ubatch of
         its own. Every run gets at least two rows and two logits rows (the module's rules): a lone one-token part
         gets a padding row in the sequence next to it, removed after the decode."""
-        parts = sorted(group, key=lambda part: part[0])
-        pads = self._pads(parts)
+        pads = self._pads(group)
+        padded = {sequence for sequence, _ in pads}
         batch = self.llm._batch.batch
         count, wanted, run_starts = 0, {}, []
-        entries = sorted([*parts, *((sequence, [parts[0][1][0]], position, True) for sequence, position in pads)],
+        entries = sorted([*group, *((sequence, [group[0][1][0]], position, True) for sequence, position in pads)],
                          key=lambda entry: entry[0])
         for number, (sequence, tokens, start, want) in enumerate(entries):
             if not number or entries[number - 1][0] != sequence - 1:
@@ -269,7 +270,7 @@ class BatchDecoder:
             for offset, token in enumerate(tokens):
                 last = want and offset == len(tokens) - 1
                 ChoiceScorer._put(batch, count, token, start + offset, [sequence], last)
-                if last and (sequence, start) not in pads:
+                if last and sequence not in padded:
                     wanted[sequence] = count
                 count += 1
         for first, end in zip(run_starts, [*run_starts[1:], count], strict=True):
@@ -284,7 +285,7 @@ class BatchDecoder:
         finally:
             for sequence, position in pads:
                 self.api.llama_memory_seq_rm(self.memory, sequence, position, -1)
-        for sequence, tokens, start, _ in parts:
+        for sequence, tokens, start, _ in group:
             if sequence in self.held:
                 self.held[sequence] = np.concatenate([self.held[sequence][:start], tokens]).astype(np.intc)
         return wanted
@@ -295,13 +296,12 @@ class BatchDecoder:
         if len(parts[0][1]) > 1:
             return []
         occupied, pads = {part[0] for part in parts}, []
-        n_ctx = context_per_sequence(self.llm, self.api)
         for sequence in sorted(occupied):
             if sequence - 1 in occupied or sequence + 1 in occupied:
                 continue
             for neighbour in (sequence + 1, sequence - 1):
                 position = int(self.api.llama_memory_seq_pos_max(self.memory, neighbour)) + 1
-                if 0 <= neighbour < self.scorer.n_sequences and neighbour not in occupied and position < n_ctx:
+                if 0 <= neighbour < self.scorer.n_sequences and neighbour not in occupied and position < self.n_ctx:
                     occupied.add(neighbour)
                     pads.append((neighbour, position))
                     break
