@@ -25,7 +25,7 @@ def add_parser(subparsers) -> None:
         "specialize", help="fine-tune a small model's LoRA adapter on generated instructions",
         description="Fine-tune LoRA adapters of a GGUF base model on the generator's bank split, in the prompt "
         "the symbolic layer sends, and write them as a llama.cpp adapter. With the defaults this rebuilds the "
-        "adapter of gemma3-270m-nesy (about 2 h 15 min on a 2-core AVX2 CPU), with --task program its "
+        "adapter of gemma3-270m-nesy (about 1 h 40 min on a 2-core AVX2 CPU), with --task program its "
         "scene-program adapter. Needs: pip install 'nesyctl[specialize]'.")
     parser.add_argument("--task", choices=TASKS, default="relation",
                         help="the relation prompt (the paper's task, default) or the scene program prompt")

@@ -20,7 +20,7 @@ class SpecializeConfig:
     examples: int = 9000  # generated bank instructions of the original categories (canonical ... unknown)
     hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...)
     extended_hardening_examples: int = 1800  # and of their second round (stated goals, "has" inversions ...)
-    third_hardening_examples: int = 0  # and of their third (fronted negatives, diagonals, overlap ...)
+    third_hardening_examples: int = 1200  # and of their third (fronted negatives, diagonals, overlap ...)
     compound_examples: int = 0  # program task: extra sequences (2 shares), conjunctions, inverted, diagonal, referring
     steps: int = 960
     batch_size: int = 8
