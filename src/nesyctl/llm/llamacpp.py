@@ -91,10 +91,14 @@ class _LoadedModel:
     llm: Any
     scorer: ChoiceScorer
     batch: BatchDecoder
-    n_ctx: int  # tokens per sequence (the context holds options.sequences of them, one KV stream each)
     specialization: str | None = None  # the prompt format a LoRA adapter was trained on (its metadata)
     lock: threading.Lock = field(default_factory=threading.Lock)
     checked_grammars: set[str] = field(default_factory=set)
+
+    @property
+    def n_ctx(self) -> int:
+        """Tokens per sequence (the context holds options.sequences of them, one KV stream each)."""
+        return self.batch.n_ctx
 
 
 _MODELS: dict[tuple[Any, ...], _LoadedModel] = {}
@@ -141,8 +145,7 @@ def load_model(path: Path, options: LlamaCppOptions, label: str | None = None) -
                 raise ModelNotFoundError(f"cannot load {what}GGUF model {path}: {error}") from None
             specialization = adapter_metadata.get(SPECIALIZATION_KEY)
             scorer = ChoiceScorer(llm, llama_cpp)
-            batch = BatchDecoder(llm, llama_cpp, scorer)
-            _MODELS[key] = _LoadedModel(llm=llm, scorer=scorer, batch=batch, n_ctx=batch.n_ctx,
+            _MODELS[key] = _LoadedModel(llm=llm, scorer=scorer, batch=BatchDecoder(llm, llama_cpp, scorer),
                                         specialization=specialization if isinstance(specialization, str) else None)
         return _MODELS[key]
 
