@@ -5,9 +5,10 @@ from __future__ import annotations
 import pytest
 from fake_openai_server import FakeOpenAIServer
 
-from nesyctl.llm import get_backend
-from nesyctl.relations import CANONICAL_INSTRUCTIONS, NO_RELATION, WORKSPACE_SIZE
+from nesyctl.llm import Request, get_backend
+from nesyctl.relations import CANONICAL_INSTRUCTIONS, LABELS, NO_RELATION, WORKSPACE_SIZE
 from nesyctl.symbolic import CoordinateReasoner, RelationReasoner
+from nesyctl.symbolic.prompt import relation_prompt, relation_prompt_start, specialized_relation_prompt
 from nesyctl.symbolic.schema import parse_relation
 
 STATE = (370.0, 430.0, 400.0, 400.0)  # red just left of and below blue: no relation holds yet
@@ -43,6 +44,28 @@ def test_decisions_are_deterministic_and_follow_the_state(reasoner):
     again = reasoner.decide(instruction, (100.0, 300.0, 400.0, 400.0))
     assert first[0].relation == first[2].relation == again.relation == "left_of"
     assert first[0].confidence == pytest.approx(again.confidence, abs=1e-6)
+
+
+@pytest.mark.parametrize("model", ["nesy_backend", "smollm2_backend"])
+def test_a_new_reasoner_prefills_its_prompt_start_and_decides_as_from_a_cold_cache(request, model):
+    backend = request.getfixturevalue(model)
+    unrelated = Request(prompt="Unrelated text to empty the cache.", choices=("a", "b"))
+    backend.execute(unrelated)
+    reasoner = RelationReasoner(backend)
+    start = backend._tokenize(relation_prompt_start(reasoner.format if reasoner.specialized else None))
+    assert backend.loaded.llm._input_ids.tolist() == start
+    text, shots = reasoner.prepare("do not put red below blue")
+    prompt = (specialized_relation_prompt(text, STATE, fmt=reasoner.format) if reasoner.specialized
+              else relation_prompt(text, STATE, shots))
+    warm = backend.execute(Request(prompt=prompt, choices=LABELS))
+    assert warm.cached_tokens >= len(start) - 1  # the last token may merge with the instruction's first
+    cached = backend.loaded.llm.n_tokens
+    RelationReasoner(backend)  # a cache that already starts with the prompt start is kept as it is
+    assert backend.loaded.llm.n_tokens == cached
+    backend.execute(unrelated)
+    cold = backend.execute(Request(prompt=prompt, choices=LABELS))
+    assert cold.cached_tokens < warm.cached_tokens
+    assert cold.choice_logprobs == warm.choice_logprobs  # bit for bit: the prefill changes no decision
 
 
 @pytest.mark.slow

@@ -131,6 +131,11 @@ class Backend(ABC):
     def execute(self, request: Request) -> Response:
         """Run one request and return the model's answer."""
 
+    def prefill(self, prompt: str) -> None:
+        """Evaluate ``prompt``, the text the coming prompts start with, ahead of the first request, so that a
+        model with a prompt cache answers the first one as fast as the next (default: nothing to do)."""
+        return None
+
     def execute_batch(self, requests: Sequence[Request]) -> list[Response | NesyctlError]:
         """Run independent requests; a request that fails gives its error in its place (as
         ``asyncio.gather(..., return_exceptions=True)`` does). This default runs them one by one; a backend

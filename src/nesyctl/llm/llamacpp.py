@@ -211,6 +211,14 @@ class LlamaCppBackend(Backend):
         response.prompt_tokens = len(tokens)
         return response
 
+    def prefill(self, prompt: str) -> None:
+        """Evaluate ``prompt`` into the prompt cache unless the cache already starts with it; this also warms
+        llama.cpp up (its first decode of a process costs about 30 ms more than the next)."""
+        with self.loaded.lock:
+            tokens = self._tokenize(prompt)
+            self._check_fits(len(tokens) + 1)
+            self.loaded.scorer.prefill(tokens)
+
     def execute_batch(self, requests: Sequence[Request]) -> list[Response | NesyctlError]:
         """Greedy generations that share a constraint in one multi-sequence batch (:mod:`nesyctl.llm.llamacpp_batch`;
         each response's latency is the batch's wall time); anything else one by one.

@@ -121,6 +121,11 @@ class ChoiceScorer:
                                                                                       strict=True))
         return scores, cached
 
+    def prefill(self, tokens: list[int]) -> None:
+        """Evaluate ``tokens`` into sequence 0, unless it already starts with them (then nothing changes)."""
+        if longest_common_prefix(self.llm._input_ids.tolist(), tokens) < len(tokens):
+            self._evaluate(tokens, [])
+
     # ---- evaluation ----------------------------------------------------------------------------------
 
     def _evaluate(self, prefix: list[int],

@@ -89,6 +89,13 @@ def specialized_relation_prompt(instruction: str, state: Sequence[float], with_a
                            quoted=fmt not in LEGACY_RELATION_FORMATS)
 
 
+def relation_prompt_start(fmt: str | None) -> str:
+    """The text every relation prompt starts with: of the specialized format ``fmt``, or (None) the few-shot one
+    (the task line, then the first example's or the query's instruction tag and opening quote)."""
+    opening = INSTRUCTION_TAG.rstrip() if fmt in LEGACY_RELATION_FORMATS else f'{INSTRUCTION_TAG}"'
+    return opening if fmt is not None else RELATION_TASK + opening
+
+
 def coordinate_example(instruction: str, state: Sequence[float], target: tuple[int, int]) -> str:
     """One worked example of the LLM-only baseline: instruction, state and the target pixel as JSON."""
     return (f"{_instruction_line(instruction)}{STATE_TAG}{serialize_state(state)}\n"

@@ -37,6 +37,7 @@ from nesyctl.symbolic.prompt import (
     LEGACY_RELATION_FORMATS,
     SPECIALIZED_RELATION_FORMAT,
     relation_prompt,
+    relation_prompt_start,
     specialized_relation_prompt,
 )
 from nesyctl.symbolic.schema import RELATION_SCHEMA, parse_relation, relation_grammar, relation_json
@@ -114,6 +115,8 @@ class RelationReasoner:
                                else self.options.min_confidence)
         self._bank: ExampleBank | None = None
         self._examples_for: dict[str, tuple[str, list[tuple[str, str]]]] = {}  # instruction -> prompt parts
+        if self.options.use_scoring and backend.supports_scoring:  # the first decision then starts warm
+            backend.prefill(relation_prompt_start(self.format if self.specialized else None))
 
     @property
     def bank(self) -> ExampleBank:
