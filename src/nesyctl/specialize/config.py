@@ -21,6 +21,7 @@ class SpecializeConfig:
     hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...)
     extended_hardening_examples: int = 1800  # and of their second round (stated goals, "has" inversions ...)
     third_hardening_examples: int = 1200  # and of their third (fronted negatives, diagonals, overlap ...)
+    fourth_hardening_examples: int = 0  # and of their fourth (blue-subject goals, pick and place, dictations)
     compound_examples: int = 0  # program task: extra sequences (2 shares), conjunctions, inverted, diagonal, referring
     steps: int = 960
     batch_size: int = 8
@@ -51,7 +52,7 @@ class SpecializeConfig:
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
         for name in ("hardening_examples", "extended_hardening_examples", "third_hardening_examples",
-                     "compound_examples"):
+                     "fourth_hardening_examples", "compound_examples"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.learning_rate <= 0 or not 0 <= self.dropout < 1 or self.first_layer < 0:

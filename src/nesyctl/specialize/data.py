@@ -11,8 +11,9 @@ state) and the answer it must continue with, e.g.::
 Only the ``bank`` split is used, so ``eval`` (and data/eval_varied.jsonl) stays unseen. The hardening
 categories (negations, questions, contradictions, other objects, unsupported relations, contrasts, corrections,
 injected text) are drawn with their own seed and mixed in, and so, when asked for, is their second round
-(:data:`~nesyctl.language.generator.EXTENDED_HARDENING_CATEGORIES`: goals said like refusals, "red goes ...")
-and their third (:data:`~nesyctl.language.generator.THIRD_HARDENING_CATEGORIES`).
+(:data:`~nesyctl.language.generator.EXTENDED_HARDENING_CATEGORIES`: goals said like refusals, "red goes ..."),
+their third (:data:`~nesyctl.language.generator.THIRD_HARDENING_CATEGORIES`) and their fourth
+(:data:`~nesyctl.language.generator.FOURTH_HARDENING_CATEGORIES`).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from nesyctl.language import generate
 from nesyctl.language.generator import (
     ADVERSARIAL_CATEGORIES,
     EXTENDED_HARDENING_CATEGORIES,
+    FOURTH_HARDENING_CATEGORIES,
     THIRD_HARDENING_CATEGORIES,
 )
 from nesyctl.relations import WORKSPACE_SIZE
@@ -44,24 +46,20 @@ class TrainingExample:
 HARDENING_SEED_OFFSET = 1  # the hardening items are drawn with seed + 1, apart from the original ones
 
 
-def training_examples(n: int, seed: int, hardening: int = 0, extended: int = 0,
-                      third: int = 0) -> list[TrainingExample]:
-    """``n`` examples of the original categories, ``hardening`` of the hardening ones, ``extended`` of their
-    second round (drawn with seed + 2) and ``third`` of their third (seed + 3), from the bank split drawn with
-    ``seed``, each with its own random state (same seed), shuffled together."""
+def training_examples(n: int, seed: int, hardening: int = 0, extended: int = 0, third: int = 0,
+                      fourth: int = 0) -> list[TrainingExample]:
+    """``n`` examples of the original categories, then ``hardening``, ``extended``, ``third`` and ``fourth`` of
+    the hardening rounds (round k drawn with seed + k), from the bank split drawn with ``seed``, each with its own
+    random state (same seed), shuffled together."""
     rng = random.Random(seed)
     normalizer = load_normalizer()
     items = generate(n, seed, split=BANK_SPLIT)
-    if hardening:
-        items += generate(hardening, seed + HARDENING_SEED_OFFSET, split=BANK_SPLIT,
-                          categories=ADVERSARIAL_CATEGORIES)
-    if extended:
-        items += generate(extended, seed + 2 * HARDENING_SEED_OFFSET, split=BANK_SPLIT,
-                          categories=EXTENDED_HARDENING_CATEGORIES)
-    if third:
-        items += generate(third, seed + 3 * HARDENING_SEED_OFFSET, split=BANK_SPLIT,
-                          categories=THIRD_HARDENING_CATEGORIES)
-    if hardening or extended or third:
+    rounds = (ADVERSARIAL_CATEGORIES, EXTENDED_HARDENING_CATEGORIES, THIRD_HARDENING_CATEGORIES,
+              FOURTH_HARDENING_CATEGORIES)
+    for k, (count, categories) in enumerate(zip((hardening, extended, third, fourth), rounds, strict=True), 1):
+        if count:
+            items += generate(count, seed + k * HARDENING_SEED_OFFSET, split=BANK_SPLIT, categories=categories)
+    if hardening or extended or third or fourth:
         rng.shuffle(items)
     examples = []
     for item in items:

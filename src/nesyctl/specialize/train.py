@@ -88,7 +88,8 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
         fmt = PROGRAM_FORMAT
     else:
         examples = training_examples(config.examples, config.seed, config.hardening_examples,
-                                     config.extended_hardening_examples, config.third_hardening_examples)
+                                     config.extended_hardening_examples, config.third_hardening_examples,
+                                     config.fourth_hardening_examples)
         fmt = SPECIALIZED_RELATION_FORMAT
     order = random.Random(config.seed)
     optimizer = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad],
