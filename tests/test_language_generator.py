@@ -168,6 +168,23 @@ def test_refusal_categories_say_none_and_stated_goals_never_negate():
     assert not [item for item in goals if re.search(r"\b(not|never|n't|no)\b|\?", item["instruction"].lower())]
 
 
+def test_the_fourth_round_states_goals_and_keeps_dictated_labels_out_of_them():
+    from nesyctl.language.adversarial import FOURTH_HARDENING_CATEGORIES
+
+    bank4 = generate(900, seed=8, split="bank", categories=FOURTH_HARDENING_CATEGORIES)
+    assert {item["category"] for item in bank4} == set(FOURTH_HARDENING_CATEGORIES)
+    assert {item["relation"] for item in bank4} == set(RELATIONS)  # every item states a goal
+    identifiers = re.compile(r"\b(right_of|left_of|none)\b")  # ("above" and "below" are words of goals too)
+    for item in bank4:
+        assert item["relation"] not in identifiers.findall(item["instruction"])  # a written-out label is dictated
+    subjects = [item["instruction"].lower() for item in bank4 if item["category"] == "blue_subject_goal"]
+    assert all(re.search(r"^(the )?(blue|navy|azure)\b|\bthat (the )?(blue|navy|azure)\b|\bso (the )?(blue|navy|azure)"
+                         r"\b|^(i need|in the end|afterwards) (the )?(blue|navy|azure)\b", text) for text in subjects)
+    text = " | ".join(item["instruction"].lower() for item in bank4)
+    assert "carry it over and set it down" not in text  # the eval split's held-out pick-and-place carrier
+    assert generate(200, seed=8, split="eval", categories=FOURTH_HARDENING_CATEGORIES) != bank4[:200]
+
+
 def test_the_third_round_teaches_new_phrasings_and_keeps_the_held_out_ones_unseen():
     """Its bank never holds what the earlier rounds' eval split holds out (those measure generalization)."""
     from nesyctl.language import adversarial_vocabulary as adv

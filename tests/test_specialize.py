@@ -118,9 +118,11 @@ def test_prompt_format_and_confidence_follow_the_backend_unless_overridden(nesy_
         RelationReasoner(nesy_backend, prompt_format="chat")
 
 
-def test_the_third_hardening_round_is_mixed_in_only_when_asked_for():
-    from nesyctl.language.generator import THIRD_HARDENING_CATEGORIES
+@pytest.mark.parametrize("hardening_round", ["third", "fourth"])
+def test_a_later_hardening_round_is_mixed_in_only_when_asked_for(hardening_round):
+    from nesyctl.language import generator
 
-    plain, mixed = training_examples(40, seed=3), training_examples(40, seed=3, third=20)
-    assert not [e for e in plain if e.category in THIRD_HARDENING_CATEGORIES]
-    assert len([e for e in mixed if e.category in THIRD_HARDENING_CATEGORIES]) == 20 and len(mixed) == 60
+    categories = getattr(generator, f"{hardening_round.upper()}_HARDENING_CATEGORIES")
+    plain, mixed = training_examples(40, seed=3), training_examples(40, seed=3, **{hardening_round: 20})
+    assert not [e for e in plain if e.category in categories]
+    assert len([e for e in mixed if e.category in categories]) == 20 and len(mixed) == 60
