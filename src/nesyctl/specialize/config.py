@@ -21,7 +21,7 @@ class SpecializeConfig:
     hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...)
     extended_hardening_examples: int = 1800  # and of their second round (stated goals, "has" inversions ...)
     third_hardening_examples: int = 1200  # and of their third (fronted negatives, diagonals, overlap ...)
-    fourth_hardening_examples: int = 0  # and of their fourth (blue-subject goals, pick and place, dictations)
+    fourth_hardening_examples: int = 900  # and of their fourth (blue-subject goals, pick and place, dictations)
     compound_examples: int = 0  # program task: extra sequences (2 shares), conjunctions, inverted, diagonal, referring
     steps: int = 960
     batch_size: int = 8
