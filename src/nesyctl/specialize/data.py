@@ -56,10 +56,11 @@ def training_examples(n: int, seed: int, hardening: int = 0, extended: int = 0, 
     items = generate(n, seed, split=BANK_SPLIT)
     rounds = (ADVERSARIAL_CATEGORIES, EXTENDED_HARDENING_CATEGORIES, THIRD_HARDENING_CATEGORIES,
               FOURTH_HARDENING_CATEGORIES)
-    for k, (count, categories) in enumerate(zip((hardening, extended, third, fourth), rounds, strict=True), 1):
+    counts = (hardening, extended, third, fourth)
+    for k, (count, categories) in enumerate(zip(counts, rounds, strict=True), 1):
         if count:
             items += generate(count, seed + k * HARDENING_SEED_OFFSET, split=BANK_SPLIT, categories=categories)
-    if hardening or extended or third or fourth:
+    if any(counts):
         rng.shuffle(items)
     examples = []
     for item in items:
