@@ -167,6 +167,30 @@ def test_the_generator_is_seeded_its_splits_disjoint_and_every_item_grounds_to_i
         assert (program is None and expected is None) or program.model_dump(mode="json") == expected
 
 
+def test_the_hardening_round_is_by_name_seeded_disjoint_and_grounds_to_its_programs():
+    from nesyctl.scenes.language import hardening
+
+    bank, evaluation = hardening.generate(100, 3, "bank"), hardening.generate(50, 4, "eval")
+    assert bank == hardening.generate(100, 3, "bank")
+    assert {item["category"] for item in bank} == set(hardening.HARDENING_CATEGORIES)
+    assert not set(hardening.HARDENING_CATEGORIES) & set(CATEGORIES)  # the default generator is unchanged
+    assert not {item["instruction"].lower() for item in bank} & {item["instruction"].lower() for item in evaluation}
+    for item in bank + evaluation:
+        program, _ = ground(parse_text(item["parse"], 3), parse_scene(item["scene"]))
+        expected = item["program"]
+        assert (program is None and expected is None) or program.model_dump(mode="json") == expected
+    by_category = {c: [i for i in bank if i["category"] == c] for c in hardening.HARDENING_CATEGORIES}
+    assert all(item["program"] is None for item in by_category["retraction"])
+    assert all(item["program"] is not None for item in by_category["correction"] + by_category["same_mover"])
+    for item in by_category["same_mover"]:  # one object, moved twice, the second time named "it"
+        steps = item["program"]["steps"]
+        assert len(steps) == 2 and steps[0]["move"] == steps[1]["move"] and " it " in item["instruction"]
+    colour_one = by_category["colour_one"]  # minimal pairs: the same words refuse or move by the scene
+    assert {item["program"] is None for item in colour_one} == {True, False}
+    with pytest.raises(ConfigError, match="choose from"):
+        hardening.generate(5, 0, categories=("sequence",))
+
+
 def test_verbalized_programs_ground_back_to_the_same_program():
     rng = np.random.default_rng(9)
     for family in FAMILIES:
@@ -193,3 +217,11 @@ def test_the_scene_eval_file_is_exactly_reproducible():
     path = Path(__file__).resolve().parents[1] / "data" / "scene_eval.jsonl"
     on_disk = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
     assert on_disk == generate(650, seed=2024, split="eval")  # the command in data/README.md
+
+
+def test_the_scene_hardening_eval_file_is_exactly_reproducible():
+    from nesyctl.scenes.language import hardening
+
+    path = Path(__file__).resolve().parents[1] / "data" / "scene_hardening_eval.jsonl"
+    on_disk = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+    assert on_disk == hardening.generate(200, seed=11, split="eval")  # the command in data/README.md

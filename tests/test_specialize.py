@@ -126,3 +126,14 @@ def test_a_later_hardening_round_is_mixed_in_only_when_asked_for(hardening_round
     plain, mixed = training_examples(40, seed=3), training_examples(40, seed=3, **{hardening_round: 20})
     assert not [e for e in plain if e.category in categories]
     assert len([e for e in mixed if e.category in categories]) == 20 and len(mixed) == 60
+
+
+def test_the_program_hardening_round_is_mixed_in_only_when_asked_for():
+    from nesyctl.scenes.language.hardening import HARDENING_CATEGORIES
+    from nesyctl.specialize.data import program_examples
+
+    plain, mixed = program_examples(30, seed=3), program_examples(30, seed=3, hardening=10)
+    assert not [e for e in plain if e.category in HARDENING_CATEGORIES]
+    assert len([e for e in mixed if e.category in HARDENING_CATEGORIES]) == 10 and len(mixed) == 40
+    assert all(e.answer.endswith("\n") for e in mixed)
+

@@ -76,10 +76,12 @@ def training_examples(n: int, seed: int, hardening: int = 0, extended: int = 0, 
 COMPOUND_SHARES = {"sequence": 2, "conjunction": 1, "inverted": 1, "pair_diagonal": 1, "referring": 1}
 
 
-def program_examples(n: int, seed: int, compound: int = 0) -> list[TrainingExample]:
+def program_examples(n: int, seed: int, compound: int = 0, hardening: int = 0) -> list[TrainingExample]:
     """``n`` scene instructions of the bank split in the program prompt, answered by their description program,
-    and ``compound`` more split by :data:`COMPOUND_SHARES` (category k of them drawn with seed + 1 + k), shuffled
-    together."""
+    ``compound`` more split by :data:`COMPOUND_SHARES` (category k of them drawn with seed + 1 + k) and
+    ``hardening`` of the program hardening round (:mod:`nesyctl.scenes.language.hardening`, drawn with the next
+    seed), shuffled together."""
+    from nesyctl.scenes.language import hardening as scene_hardening
     from nesyctl.scenes.language.bank import load_scene_normalizer
     from nesyctl.scenes.language.generator import generate as generate_scene
     from nesyctl.scenes.reasoner import program_prompt
@@ -93,6 +95,10 @@ def program_examples(n: int, seed: int, compound: int = 0) -> list[TrainingExamp
         for offset, (category, count) in enumerate(counts.items()):
             items += generate_scene(count, seed + HARDENING_SEED_OFFSET + offset, split=BANK_SPLIT,
                                     categories=(category,))
+    if hardening:
+        items += scene_hardening.generate(hardening, seed + HARDENING_SEED_OFFSET + len(COMPOUND_SHARES),
+                                          split=BANK_SPLIT)
+    if compound or hardening:
         random.Random(seed).shuffle(items)
     return [TrainingExample(program_prompt(normalizer(item["instruction"])), f" {item['parse']}\n",
                             item["parse"].split()[4] if item["parse"] != "none" else "none", item["category"])

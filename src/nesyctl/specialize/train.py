@@ -84,7 +84,8 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
     model = peft.get_peft_model(model, lora)
     causal_lm = model.base_model.model
     if config.task == "program":
-        examples = program_examples(config.examples, config.seed, config.compound_examples)
+        examples = program_examples(config.examples, config.seed, config.compound_examples,
+                                    config.hardening_examples)
         fmt = PROGRAM_FORMAT
     else:
         examples = training_examples(config.examples, config.seed, config.hardening_examples,

@@ -184,7 +184,7 @@ def _gapped(draw: Draw, scene: Scene, steps: tuple[Step, ...]) -> _Built:
     return _Built(text, ParsedProgram(tuple(parsed)), Program(steps=steps), unordered=True)
 
 
-def _inverted(draw: Draw) -> tuple[_Built, Scene]:
+def _inverted(draw: Draw, carriers: vocab.Pool = vocab.INVERTED_CARRIERS) -> tuple[_Built, Scene]:
     family = draw.rng.choice(("pair", "pair", "next_to", "away_from"))
     task = _task(draw, family)
     scene, step = task.scene, task.program.steps[0]
@@ -196,7 +196,7 @@ def _inverted(draw: Draw) -> tuple[_Built, Scene]:
               "inverse_it": draw.pick(phrases).format(ref="it", refs="its"),
               "obj_short": _short(draw, scene, step.move, obj_text),
               "ref_short": _short(draw, scene, step.target, ref_text)}
-    text = draw.pick(vocab.INVERTED_CARRIERS).format(**fields)
+    text = draw.pick(carriers).format(**fields)
     return _Built(text, ParsedProgram((ParsedStep(mover, step.relation, target),)), task.program), scene
 
 
@@ -336,14 +336,20 @@ def category_counts(n: int, categories: tuple[str, ...]) -> dict[str, int]:
     return counts
 
 
-def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] | None = None) -> list[dict]:
-    """``n`` scene instructions of ``split``, the same list for the same arguments, shuffled."""
+Builder = Callable[[Draw], tuple[_Built, Scene]]
+
+
+def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] | None = None,
+             builders: dict[str, Builder] | None = None) -> list[dict]:
+    """``n`` scene instructions of ``split``, the same list for the same arguments, shuffled. ``builders``
+    replaces the categories of this module by others (:mod:`nesyctl.scenes.language.hardening`)."""
     if split not in SPLITS:
         raise ConfigError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}")
-    chosen = tuple(CATEGORIES if categories is None else categories)
-    unknown = sorted(set(chosen) - set(CATEGORIES))
+    known = CATEGORIES if builders is None else tuple(builders)
+    chosen = tuple(known if categories is None else categories)
+    unknown = sorted(set(chosen) - set(known))
     if unknown or not chosen or n < 0:
-        raise ConfigError(f"bad request: n={n}, categories {unknown or chosen}; choose from {', '.join(CATEGORIES)}")
+        raise ConfigError(f"bad request: n={n}, categories {unknown or chosen}; choose from {', '.join(known)}")
     rng = random.Random(seed)
     seen: set[str] = set()
     items = []
@@ -351,7 +357,7 @@ def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] |
         for _ in range(count):
             for _attempt in range(MAX_ATTEMPTS):
                 draw = Draw(rng, split)
-                built, scene = _build(draw, category)
+                built, scene = _build(draw, category) if builders is None else builders[category](draw)
                 text = capitalize(built.text) if category != "noisy" else built.text
                 key = normalized_key(text)
                 if (draw.novel or _reserved_for_eval(key)) != (split == "eval") or key in seen:
