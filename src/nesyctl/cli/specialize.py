@@ -21,7 +21,7 @@ FLOAT_OPTIONS = ("learning_rate", "alpha", "dropout")
 def add_parser(subparsers) -> None:
     from nesyctl.specialize.config import TASKS, SpecializeConfig
 
-    defaults = SpecializeConfig()
+    defaults, program = SpecializeConfig(), SpecializeConfig.for_task("program")
     parser = subparsers.add_parser(
         "specialize", help="fine-tune a small model's LoRA adapter on generated instructions",
         description="Fine-tune LoRA adapters of a GGUF base model on the generator's bank split, in the prompt "
@@ -37,7 +37,8 @@ def add_parser(subparsers) -> None:
     for names, kind in ((INT_OPTIONS, int), (FLOAT_OPTIONS, checks.finite_float)):
         for name in names:
             parser.add_argument(f"--{name.replace('_', '-')}", type=kind, default=None,
-                                help=f"default {getattr(defaults, name)} (relation task)")
+                                help=f"default {getattr(defaults, name)} (relation task), "
+                                     f"{getattr(program, name)} with --task program")
     parser.set_defaults(func=run)
 
 

@@ -18,7 +18,8 @@ class SpecializeConfig:
     task: str = "relation"
 
     examples: int = 9000  # generated bank instructions of the original categories (canonical ... unknown)
-    hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...)
+    hardening_examples: int = 3000  # and of the hardening ones (negation, question, injection ...); program task:
+    #                                 of its own round (nesyctl.scenes.language.hardening: retractions, corrections ...)
     extended_hardening_examples: int = 1800  # and of their second round (stated goals, "has" inversions ...)
     third_hardening_examples: int = 1200  # and of their third (fronted negatives, diagonals, overlap ...)
     fourth_hardening_examples: int = 900  # and of their fourth (blue-subject goals, pick and place, dictations)
