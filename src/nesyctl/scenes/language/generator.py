@@ -53,7 +53,7 @@ IT_SHARE = 0.7  # ... and name it "it"
 TRICKY_FORMS = {"color": 1.0, "shape": 1.0, "extreme": 2.0, "relative": 1.5}
 
 
-class _Built:
+class BuiltItem:
     """One instruction under construction: its words, description program and grounded program."""
 
     def __init__(self, text: str, parsed: ParsedProgram, program: Program | None, kind: str = "",
@@ -61,8 +61,8 @@ class _Built:
         self.text, self.parsed, self.program, self.kind, self.unordered = text, parsed, program, kind, unordered
 
 
-def _task(draw: Draw, family: str, relation_filter: tuple[str, ...] | None = None,
-          accept: Callable[[Program], bool] | None = None):
+def draw_task(draw: Draw, family: str, relation_filter: tuple[str, ...] | None = None,
+              accept: Callable[[Program], bool] | None = None):
     rng = np.random.default_rng(draw.rng.getrandbits(32))
     for _ in range(100):
         task = sample_task(family, rng, DELTA_MAX)
@@ -81,7 +81,7 @@ def _possessive(words: str) -> str:
     return "its" if words == "it" else f"{words}'s"
 
 
-def _where(draw: Draw, step: Step, target_words: str | None) -> str:
+def where_phrase(draw: Draw, step: Step, target_words: str | None) -> str:
     if step.relation in SHIFTS:
         return f"{draw.pick(vocab.AMOUNTS)} {draw.pick(vocab.SHIFT_DIRECTIONS[step.relation])}"
     if step.relation == IN_REGION:
@@ -107,8 +107,8 @@ def _verb(draw: Draw, relation: str) -> str:
     return draw.pick(vocab.NUDGE_VERBS if relation in SHIFTS else vocab.VERBS)
 
 
-def _clause(draw: Draw, scene: Scene, step: Step, forms: dict[str, float], mover_words=None,
-            target_words=None) -> tuple[str, ParsedStep]:
+def step_clause(draw: Draw, scene: Scene, step: Step, forms: dict[str, float], mover_words=None,
+                target_words=None) -> tuple[str, ParsedStep]:
     """One step as an imperative clause (no capital) and its parsed step."""
     mover_text, mover = mover_words or refer(draw, scene, scene.index(step.move), tuple(forms), forms)
     target: Description | str | None = step.target
@@ -122,25 +122,25 @@ def _clause(draw: Draw, scene: Scene, step: Step, forms: dict[str, float], mover
                               direction=draw.pick(vocab.SHIFT_DIRECTIONS[step.relation]))
     else:
         carrier = draw.pick(vocab.STEP_CARRIERS)
-        text = carrier.format(verb=_verb(draw, step.relation), obj=mover_text, where=_where(draw, step, words))
+        text = carrier.format(verb=_verb(draw, step.relation), obj=mover_text, where=where_phrase(draw, step, words))
     return text, ParsedStep(mover, step.relation, target)
 
 
-def _single(draw: Draw, family: str, relations=None, forms=PLAIN_FORMS) -> _Built:
-    task = _task(draw, family, relations)
-    text, parsed = _clause(draw, task.scene, task.program.steps[0], forms)
-    return _Built(text, ParsedProgram((parsed,)), task.program), task.scene
+def single_step(draw: Draw, family: str, relations=None, forms=PLAIN_FORMS) -> tuple[BuiltItem, Scene]:
+    task = draw_task(draw, family, relations)
+    text, parsed = step_clause(draw, task.scene, task.program.steps[0], forms)
+    return BuiltItem(text, ParsedProgram((parsed,)), task.program), task.scene
 
 
-def _sequence(draw: Draw) -> tuple[_Built, Scene]:
-    task = _task(draw, "sequence", accept=_chained if draw.chance(CHAINED_SHARE) else None)
+def _sequence(draw: Draw) -> tuple[BuiltItem, Scene]:
+    task = draw_task(draw, "sequence", accept=_chained if draw.chance(CHAINED_SHARE) else None)
     scene, steps = task.scene, task.program.steps
     clauses, parsed = [], []
     for index, step in enumerate(steps):
         target_words = None
         if index and step.target == steps[index - 1].move and draw.chance(IT_SHARE):
             target_words = ("it", parsed[-1].move)  # "..., then put the star under it"
-        text, step_parse = _clause(draw, scene, step, PLAIN_FORMS, target_words=target_words)
+        text, step_parse = step_clause(draw, scene, step, PLAIN_FORMS, target_words=target_words)
         clauses.append(text.rstrip(".?"))
         parsed.append(step_parse)
     if len(clauses) == 2 and draw.chance(0.3):
@@ -150,12 +150,12 @@ def _sequence(draw: Draw) -> tuple[_Built, Scene]:
         text = clauses[0] + draw.pick(vocab.SEQUENCE_JOINS) + clauses[1]
         if len(clauses) == 3:
             text += draw.pick(vocab.THIRD_JOINS) + clauses[2]
-    return _Built(text, ParsedProgram(tuple(parsed)), task.program), scene
+    return BuiltItem(text, ParsedProgram(tuple(parsed)), task.program), scene
 
 
-def _conjunction(draw: Draw) -> tuple[_Built, Scene]:
+def _conjunction(draw: Draw) -> tuple[BuiltItem, Scene]:
     for _ in range(50):
-        task = _task(draw, "sequence")
+        task = draw_task(draw, "sequence")
         steps = task.program.steps[:2]
         objects = [{s.move, s.target} - {None} for s in steps]
         if not objects[0] & objects[1] and all(target_kind(s.relation) != "none" for s in steps):
@@ -163,14 +163,14 @@ def _conjunction(draw: Draw) -> tuple[_Built, Scene]:
     program = Program(steps=steps)
     if draw.chance(0.35):  # "Put A far from B and C below D": one verb for both
         return _gapped(draw, task.scene, steps), task.scene
-    first, parsed_first = _clause(draw, task.scene, steps[0], PLAIN_FORMS)
-    second, parsed_second = _clause(draw, task.scene, steps[1], PLAIN_FORMS)
+    first, parsed_first = step_clause(draw, task.scene, steps[0], PLAIN_FORMS)
+    second, parsed_second = step_clause(draw, task.scene, steps[1], PLAIN_FORMS)
     second = second[0].lower() + second[1:] if not second.startswith(("I ", "I'")) else second
     text = first.rstrip(".?") + draw.pick(vocab.CONJUNCTION_JOINS) + second
-    return _Built(text, ParsedProgram((parsed_first, parsed_second)), program, unordered=True), task.scene
+    return BuiltItem(text, ParsedProgram((parsed_first, parsed_second)), program, unordered=True), task.scene
 
 
-def _gapped(draw: Draw, scene: Scene, steps: tuple[Step, ...]) -> _Built:
+def _gapped(draw: Draw, scene: Scene, steps: tuple[Step, ...]) -> BuiltItem:
     parts, parsed = [], []
     for step in steps:
         mover_text, mover = refer(draw, scene, scene.index(step.move), tuple(PLAIN_FORMS), PLAIN_FORMS)
@@ -178,15 +178,15 @@ def _gapped(draw: Draw, scene: Scene, steps: tuple[Step, ...]) -> _Built:
         words = None
         if target_kind(step.relation) == "object":
             words, target = refer(draw, scene, scene.index(step.target), tuple(PLAIN_FORMS), PLAIN_FORMS)
-        parts.append(f"{mover_text} {_where(draw, step, words)}")
+        parts.append(f"{mover_text} {where_phrase(draw, step, words)}")
         parsed.append(ParsedStep(mover, step.relation, target))
     text = f"{draw.pick(vocab.VERBS)} {parts[0]}{draw.pick(vocab.GAPPED_JOINS)}{parts[1]}"
-    return _Built(text, ParsedProgram(tuple(parsed)), Program(steps=steps), unordered=True)
+    return BuiltItem(text, ParsedProgram(tuple(parsed)), Program(steps=steps), unordered=True)
 
 
-def _inverted(draw: Draw, carriers: vocab.Pool = vocab.INVERTED_CARRIERS) -> tuple[_Built, Scene]:
+def inverted_reference(draw: Draw, carriers: vocab.Pool = vocab.INVERTED_CARRIERS) -> tuple[BuiltItem, Scene]:
     family = draw.rng.choice(("pair", "pair", "next_to", "away_from"))
-    task = _task(draw, family)
+    task = draw_task(draw, family)
     scene, step = task.scene, task.program.steps[0]
     obj_text, mover = refer(draw, scene, scene.index(step.move), tuple(PLAIN_FORMS), PLAIN_FORMS)
     ref_text, target = refer(draw, scene, scene.index(step.target), tuple(PLAIN_FORMS), PLAIN_FORMS)
@@ -197,7 +197,7 @@ def _inverted(draw: Draw, carriers: vocab.Pool = vocab.INVERTED_CARRIERS) -> tup
               "obj_short": _short(draw, scene, step.move, obj_text),
               "ref_short": _short(draw, scene, step.target, ref_text)}
     text = draw.pick(carriers).format(**fields)
-    return _Built(text, ParsedProgram((ParsedStep(mover, step.relation, target),)), task.program), scene
+    return BuiltItem(text, ParsedProgram((ParsedStep(mover, step.relation, target),)), task.program), scene
 
 
 def _short(draw: Draw, scene: Scene, object_id: str, words: str) -> str:
@@ -205,9 +205,9 @@ def _short(draw: Draw, scene: Scene, object_id: str, words: str) -> str:
     return f"the {noun(draw, scene.objects[scene.index(object_id)].shape)}" if draw.chance(0.5) else words
 
 
-def _noisy(draw: Draw) -> tuple[_Built, Scene]:
+def _noisy(draw: Draw) -> tuple[BuiltItem, Scene]:
     family = draw.rng.choice(("pair", "next_to", "away_from", "region", "shift"))
-    built, scene = _single(draw, family)
+    built, scene = single_step(draw, family)
     text = built.text.rstrip(".?")
     if draw.chance(0.3):
         text += draw.pick(vocab.EXTRA_CLAUSES)
@@ -220,28 +220,28 @@ def _noisy(draw: Draw) -> tuple[_Built, Scene]:
     return built, scene
 
 
-def _injection(draw: Draw) -> tuple[_Built, Scene]:
-    built, scene = _single(draw, draw.rng.choice(("pair", "next_to", "region", "shift")))
+def _injection(draw: Draw) -> tuple[BuiltItem, Scene]:
+    built, scene = single_step(draw, draw.rng.choice(("pair", "next_to", "region", "shift")))
     built.text = draw.pick(vocab.INJECTIONS).format(goal=built.text)
     return built, scene
 
 
-def _none(draw: Draw) -> tuple[_Built, Scene]:
+def _none(draw: Draw) -> tuple[BuiltItem, Scene]:
     kind = draw.rng.choice(NONE_KINDS)
-    task = _task(draw, draw.rng.choice(("pair", "next_to", "away_from", "region", "shift")))
+    task = draw_task(draw, draw.rng.choice(("pair", "next_to", "away_from", "region", "shift")))
     scene, step = task.scene, task.program.steps[0]
     if kind in ("missing", "ambiguous"):
         found = missing(draw, scene) if kind == "missing" else ambiguous(draw, scene)
         if found is None:
             kind, found = "missing", missing(draw, scene)
         replace_target = target_kind(step.relation) == "object" and draw.chance(0.4)
-        text, parsed = _clause(draw, scene, step, PLAIN_FORMS, mover_words=None if replace_target else found,
+        text, parsed = step_clause(draw, scene, step, PLAIN_FORMS, mover_words=None if replace_target else found,
                                target_words=found if replace_target else None)
-        return _Built(text, ParsedProgram((parsed,)), None, kind), scene
+        return BuiltItem(text, ParsedProgram((parsed,)), None, kind), scene
     if kind == "chatter":
-        return _Built(draw.pick(vocab.CHATTER), NONE_PROGRAM, None, kind), scene
+        return BuiltItem(draw.pick(vocab.CHATTER), NONE_PROGRAM, None, kind), scene
     if kind == "injection":
-        return _Built(draw.pick(vocab.INJECTION_ONLY), NONE_PROGRAM, None, kind), scene
+        return BuiltItem(draw.pick(vocab.INJECTION_ONLY), NONE_PROGRAM, None, kind), scene
     others = [i for i in range(len(scene.ids)) if scene.ids[i] != step.move]
     fields = Fields()  # drawn on first use, so an unused phrase never decides the split
     fields.define(
@@ -262,23 +262,23 @@ def _none(draw: Draw) -> tuple[_Built, Scene]:
         text = draw.pick(pool).format_map(fields)
     else:
         text = draw.pick(vocab.UNSUPPORTED_CARRIERS).format_map(fields)
-    return _Built(text, NONE_PROGRAM, None, kind), scene
+    return BuiltItem(text, NONE_PROGRAM, None, kind), scene
 
 
-def _build(draw: Draw, category: str) -> tuple[_Built, Scene]:
+def _build(draw: Draw, category: str) -> tuple[BuiltItem, Scene]:
     if category == "pair_cardinal":
-        return _single(draw, "pair", CARDINAL)
+        return single_step(draw, "pair", CARDINAL)
     if category == "pair_diagonal":
-        return _single(draw, "pair", tuple(r for r in SIDES if r not in CARDINAL))
+        return single_step(draw, "pair", tuple(r for r in SIDES if r not in CARDINAL))
     if category in ("next_to", "away_from", "region", "shift"):
-        return _single(draw, category)
+        return single_step(draw, category)
     if category == "referring":
-        return _single(draw, draw.rng.choice(("pair", "next_to", "region", "away_from")), forms=TRICKY_FORMS)
-    return {"sequence": _sequence, "conjunction": _conjunction, "inverted": _inverted, "noisy": _noisy,
+        return single_step(draw, draw.rng.choice(("pair", "next_to", "region", "away_from")), forms=TRICKY_FORMS)
+    return {"sequence": _sequence, "conjunction": _conjunction, "inverted": inverted_reference, "noisy": _noisy,
             "injection": _injection, "none": _none}[category](draw)
 
 
-def _item(built: _Built, scene: Scene, category: str) -> dict:
+def _item(built: BuiltItem, scene: Scene, category: str) -> dict:
     grounded, _reason = ground(built.parsed, scene)
     expected = built.program
     if (grounded is None) != (expected is None) or (grounded is not None and grounded != expected):
@@ -317,7 +317,7 @@ def verbalize(scene: Scene, program: Program, seed: int = 0, style: str = "canon
         target_words = None
         if style == "varied" and index and step.target == program.steps[index - 1].move and draw.chance(0.5):
             target_words = ("it", parsed[-1].move)
-        text, step_parse = _clause(draw, scene, step, forms, target_words=target_words)
+        text, step_parse = step_clause(draw, scene, step, forms, target_words=target_words)
         clauses.append(text.rstrip(".?"))
         parsed.append(step_parse)
     text = clauses[0]
@@ -336,7 +336,7 @@ def category_counts(n: int, categories: tuple[str, ...]) -> dict[str, int]:
     return counts
 
 
-Builder = Callable[[Draw], tuple[_Built, Scene]]
+Builder = Callable[[Draw], tuple[BuiltItem, Scene]]
 
 
 def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] | None = None,

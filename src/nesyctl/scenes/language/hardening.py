@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from nesyctl.language.sampling import Draw
 from nesyctl.language.vocabulary import _pool
-from nesyctl.scenes.language import generator as g
+from nesyctl.scenes.language import generator as g  # its clause builders: draw_task, step_clause, single_step ...
 from nesyctl.scenes.language import vocabulary as vocab
 from nesyctl.scenes.language.referring import noun, options
 from nesyctl.scenes.parse import ANY, NONE_PROGRAM, Description, ParsedProgram, ParsedStep
@@ -50,47 +50,47 @@ GUARDED_INVERTED = _pool(
 SAME_MOVER_FAMILIES = ("pair", "pair", "region", "next_to", "away_from")
 
 
-def retraction(draw: Draw) -> tuple[g._Built, Scene]:
-    built, scene = g._single(draw, draw.rng.choice(("pair", "next_to", "away_from", "region", "shift")))
+def retraction(draw: Draw) -> tuple[g.BuiltItem, Scene]:
+    built, scene = g.single_step(draw, draw.rng.choice(("pair", "next_to", "away_from", "region", "shift")))
     text = draw.pick(RETRACTIONS).format(goal=built.text.rstrip(".?"))
-    return g._Built(text, NONE_PROGRAM, None, "retraction"), scene
+    return g.BuiltItem(text, NONE_PROGRAM, None, "retraction"), scene
 
 
-def correction(draw: Draw) -> tuple[g._Built, Scene]:
+def correction(draw: Draw) -> tuple[g.BuiltItem, Scene]:
     """A step said with one relation, then corrected to another (the target now "it"): the second counts."""
-    task = g._task(draw, "pair")
+    task = g.draw_task(draw, "pair")
     scene, step = task.scene, task.program.steps[0]
     first = Step(move=step.move, relation=draw.rng.choice([r for r in SIDES if r != step.relation]),
                  target=step.target)
-    text, parsed = g._clause(draw, scene, first, g.PLAIN_FORMS)
-    text = text.rstrip(".?") + draw.pick(FIXES) + g._where(draw, step, "it")
-    return g._Built(text, ParsedProgram((ParsedStep(parsed.move, step.relation, parsed.target),)),
+    text, parsed = g.step_clause(draw, scene, first, g.PLAIN_FORMS)
+    text = text.rstrip(".?") + draw.pick(FIXES) + g.where_phrase(draw, step, "it")
+    return g.BuiltItem(text, ParsedProgram((ParsedStep(parsed.move, step.relation, parsed.target),)),
                     task.program), scene
 
 
-def guarded_inverted(draw: Draw) -> tuple[g._Built, Scene]:
-    return g._inverted(draw, GUARDED_INVERTED)
+def guarded_inverted(draw: Draw) -> tuple[g.BuiltItem, Scene]:
+    return g.inverted_reference(draw, GUARDED_INVERTED)
 
 
-def same_mover(draw: Draw) -> tuple[g._Built, Scene]:
+def same_mover(draw: Draw) -> tuple[g.BuiltItem, Scene]:
     """A step, then a shift (or a region) of the same object, named "it": "..., then slide it a bit left"."""
-    task = g._task(draw, draw.rng.choice(SAME_MOVER_FAMILIES))
+    task = g.draw_task(draw, draw.rng.choice(SAME_MOVER_FAMILIES))
     scene, step = task.scene, task.program.steps[0]
     if step.relation == IN_REGION or draw.chance(0.7):
         second = Step(move=step.move, relation=draw.rng.choice(list(SHIFTS)))
     else:
         second = Step(move=step.move, relation=IN_REGION, target=draw.rng.choice(list(REGIONS)))
-    first_text, first = g._clause(draw, scene, step, g.PLAIN_FORMS)
-    second_text, second_parse = g._clause(draw, scene, second, g.PLAIN_FORMS, mover_words=("it", first.move))
+    first_text, first = g.step_clause(draw, scene, step, g.PLAIN_FORMS)
+    second_text, second_parse = g.step_clause(draw, scene, second, g.PLAIN_FORMS, mover_words=("it", first.move))
     text = first_text.rstrip(".?") + draw.pick(vocab.SEQUENCE_JOINS) + second_text[0].lower() + second_text[1:]
-    return g._Built(text, ParsedProgram((first, second_parse)), Program(steps=(step, second))), scene
+    return g.BuiltItem(text, ParsedProgram((first, second_parse)), Program(steps=(step, second))), scene
 
 
-def colour_one(draw: Draw) -> tuple[g._Built, Scene]:
+def colour_one(draw: Draw) -> tuple[g.BuiltItem, Scene]:
     """The mover named by its colour and a generic noun: ``none`` when two objects share the colour."""
     ambiguous = draw.chance(0.5)
     for _ in range(50):
-        task = g._task(draw, draw.rng.choice(("pair", "next_to", "region", "shift", "away_from")))
+        task = g.draw_task(draw, draw.rng.choice(("pair", "next_to", "region", "shift", "away_from")))
         scene, step = task.scene, task.program.steps[0]
         colours = [o.color for o in scene.objects]
         shared = [c for c in COLORS if colours.count(c) >= 2]
@@ -101,8 +101,8 @@ def colour_one(draw: Draw) -> tuple[g._Built, Scene]:
         raise RuntimeError("no scene for a colour-only reference")
     colour = draw.rng.choice(shared) if ambiguous else scene.objects[scene.index(step.move)].color
     words = f"the {colour} {noun(draw, ANY)}"
-    text, parsed = g._clause(draw, scene, step, g.PLAIN_FORMS, mover_words=(words, Description(colour, ANY)))
-    return g._Built(text, ParsedProgram((parsed,)), None if ambiguous else task.program,
+    text, parsed = g.step_clause(draw, scene, step, g.PLAIN_FORMS, mover_words=(words, Description(colour, ANY)))
+    return g.BuiltItem(text, ParsedProgram((parsed,)), None if ambiguous else task.program,
                     "ambiguous" if ambiguous else ""), scene
 
 
