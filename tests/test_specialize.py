@@ -136,4 +136,3 @@ def test_the_program_hardening_round_is_mixed_in_only_when_asked_for():
     assert not [e for e in plain if e.category in HARDENING_CATEGORIES]
     assert len([e for e in mixed if e.category in HARDENING_CATEGORIES]) == 10 and len(mixed) == 40
     assert all(e.answer.endswith("\n") for e in mixed)
-

@@ -236,7 +236,7 @@ def _none(draw: Draw) -> tuple[BuiltItem, Scene]:
             kind, found = "missing", missing(draw, scene)
         replace_target = target_kind(step.relation) == "object" and draw.chance(0.4)
         text, parsed = step_clause(draw, scene, step, PLAIN_FORMS, mover_words=None if replace_target else found,
-                               target_words=found if replace_target else None)
+                                   target_words=found if replace_target else None)
         return BuiltItem(text, ParsedProgram((parsed,)), None, kind), scene
     if kind == "chatter":
         return BuiltItem(draw.pick(vocab.CHATTER), NONE_PROGRAM, None, kind), scene

@@ -65,7 +65,7 @@ def correction(draw: Draw) -> tuple[g.BuiltItem, Scene]:
     text, parsed = g.step_clause(draw, scene, first, g.PLAIN_FORMS)
     text = text.rstrip(".?") + draw.pick(FIXES) + g.where_phrase(draw, step, "it")
     return g.BuiltItem(text, ParsedProgram((ParsedStep(parsed.move, step.relation, parsed.target),)),
-                    task.program), scene
+                       task.program), scene
 
 
 def guarded_inverted(draw: Draw) -> tuple[g.BuiltItem, Scene]:
@@ -103,7 +103,7 @@ def colour_one(draw: Draw) -> tuple[g.BuiltItem, Scene]:
     words = f"the {colour} {noun(draw, ANY)}"
     text, parsed = g.step_clause(draw, scene, step, g.PLAIN_FORMS, mover_words=(words, Description(colour, ANY)))
     return g.BuiltItem(text, ParsedProgram((parsed,)), None if ambiguous else task.program,
-                    "ambiguous" if ambiguous else ""), scene
+                       "ambiguous" if ambiguous else ""), scene
 
 
 BUILDERS = {"retraction": retraction, "correction": correction, "guarded_inverted": guarded_inverted,
