@@ -28,6 +28,18 @@ def obj(object_id: str, x: float, y: float) -> SceneObject:
     return SceneObject(id=object_id, color=color, shape=shape, x=x, y=y)
 
 
+def assert_each_parse_grounds_to_its_program(items: list[dict]) -> None:
+    for item in items:
+        program, _ = ground(parse_text(item["parse"], 3), parse_scene(item["scene"]))
+        expected = item["program"]
+        assert (program is None and expected is None) or program.model_dump(mode="json") == expected, item
+
+
+def read_jsonl(name: str) -> list[dict]:
+    path = Path(__file__).resolve().parents[1] / "data" / name
+    return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+
+
 @pytest.mark.parametrize("bounded", [True, False])
 def test_scene_env_passes_the_checker_with_warnings_as_errors(bounded):
     with warnings.catch_warnings():
@@ -161,10 +173,7 @@ def test_the_generator_is_seeded_its_splits_disjoint_and_every_item_grounds_to_i
     evaluation = generate(130, 4, "eval")
     assert not {item["instruction"].lower() for item in bank} & {item["instruction"].lower() for item in evaluation}
     assert {item["category"] for item in bank} == set(CATEGORIES)
-    for item in bank + evaluation:
-        program, _ = ground(parse_text(item["parse"], 3), parse_scene(item["scene"]))
-        expected = item["program"]
-        assert (program is None and expected is None) or program.model_dump(mode="json") == expected
+    assert_each_parse_grounds_to_its_program(bank + evaluation)
 
 
 def test_the_hardening_round_is_by_name_seeded_disjoint_and_grounds_to_its_programs():
@@ -175,10 +184,7 @@ def test_the_hardening_round_is_by_name_seeded_disjoint_and_grounds_to_its_progr
     assert {item["category"] for item in bank} == set(hardening.HARDENING_CATEGORIES)
     assert not set(hardening.HARDENING_CATEGORIES) & set(CATEGORIES)  # the default generator is unchanged
     assert not {item["instruction"].lower() for item in bank} & {item["instruction"].lower() for item in evaluation}
-    for item in bank + evaluation:
-        program, _ = ground(parse_text(item["parse"], 3), parse_scene(item["scene"]))
-        expected = item["program"]
-        assert (program is None and expected is None) or program.model_dump(mode="json") == expected
+    assert_each_parse_grounds_to_its_program(bank + evaluation)
     by_category = {c: [i for i in bank if i["category"] == c] for c in hardening.HARDENING_CATEGORIES}
     assert all(item["program"] is None for item in by_category["retraction"])
     assert all(item["program"] is not None for item in by_category["correction"] + by_category["same_mover"])
@@ -214,14 +220,11 @@ def test_bad_reset_options_are_clear_errors(options, message):
 
 
 def test_the_scene_eval_file_is_exactly_reproducible():
-    path = Path(__file__).resolve().parents[1] / "data" / "scene_eval.jsonl"
-    on_disk = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
-    assert on_disk == generate(650, seed=2024, split="eval")  # the command in data/README.md
+    assert read_jsonl("scene_eval.jsonl") == generate(650, seed=2024, split="eval")  # the command in data/README.md
 
 
 def test_the_scene_hardening_eval_file_is_exactly_reproducible():
     from nesyctl.scenes.language import hardening
 
-    path = Path(__file__).resolve().parents[1] / "data" / "scene_hardening_eval.jsonl"
-    on_disk = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+    on_disk = read_jsonl("scene_hardening_eval.jsonl")
     assert on_disk == hardening.generate(200, seed=11, split="eval")  # the command in data/README.md

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import random
 from collections.abc import Callable, Iterable
+from functools import partial
 
 import numpy as np
 
@@ -39,8 +40,7 @@ from nesyctl.scenes.program import IN_REGION, SHIFTS, SIDES, Program, Step, targ
 from nesyctl.scenes.scene import Scene
 
 SPLITS = ("bank", "eval")
-CATEGORIES = ("pair_cardinal", "pair_diagonal", "next_to", "away_from", "region", "shift", "sequence",
-              "conjunction", "inverted", "referring", "noisy", "injection", "none")
+ONE_STEP_FAMILIES = ("pair", "next_to", "away_from", "region", "shift")
 NONE_KINDS = ("missing", "ambiguous", "negation", "question", "contradiction", "unsupported", "chatter",
               "injection")
 NONE_WEIGHT = 2.0  # none items get twice a category's share: eight kinds share it
@@ -206,8 +206,7 @@ def _short(draw: Draw, scene: Scene, object_id: str, words: str) -> str:
 
 
 def _noisy(draw: Draw) -> tuple[BuiltItem, Scene]:
-    family = draw.rng.choice(("pair", "next_to", "away_from", "region", "shift"))
-    built, scene = single_step(draw, family)
+    built, scene = single_step(draw, draw.rng.choice(ONE_STEP_FAMILIES))
     text = built.text.rstrip(".?")
     if draw.chance(0.3):
         text += draw.pick(vocab.EXTRA_CLAUSES)
@@ -228,7 +227,7 @@ def _injection(draw: Draw) -> tuple[BuiltItem, Scene]:
 
 def _none(draw: Draw) -> tuple[BuiltItem, Scene]:
     kind = draw.rng.choice(NONE_KINDS)
-    task = draw_task(draw, draw.rng.choice(("pair", "next_to", "away_from", "region", "shift")))
+    task = draw_task(draw, draw.rng.choice(ONE_STEP_FAMILIES))
     scene, step = task.scene, task.program.steps[0]
     if kind in ("missing", "ambiguous"):
         found = missing(draw, scene) if kind == "missing" else ambiguous(draw, scene)
@@ -265,17 +264,18 @@ def _none(draw: Draw) -> tuple[BuiltItem, Scene]:
     return BuiltItem(text, NONE_PROGRAM, None, kind), scene
 
 
-def _build(draw: Draw, category: str) -> tuple[BuiltItem, Scene]:
-    if category == "pair_cardinal":
-        return single_step(draw, "pair", CARDINAL)
-    if category == "pair_diagonal":
-        return single_step(draw, "pair", tuple(r for r in SIDES if r not in CARDINAL))
-    if category in ("next_to", "away_from", "region", "shift"):
-        return single_step(draw, category)
-    if category == "referring":
-        return single_step(draw, draw.rng.choice(("pair", "next_to", "region", "away_from")), forms=TRICKY_FORMS)
-    return {"sequence": _sequence, "conjunction": _conjunction, "inverted": inverted_reference, "noisy": _noisy,
-            "injection": _injection, "none": _none}[category](draw)
+def _referring(draw: Draw) -> tuple[BuiltItem, Scene]:
+    return single_step(draw, draw.rng.choice(("pair", "next_to", "region", "away_from")), forms=TRICKY_FORMS)
+
+
+Builder = Callable[[Draw], tuple[BuiltItem, Scene]]
+BUILDERS: dict[str, Builder] = {  # the shared scene dev set's categories, in this order
+    "pair_cardinal": partial(single_step, family="pair", relations=CARDINAL),
+    "pair_diagonal": partial(single_step, family="pair", relations=tuple(r for r in SIDES if r not in CARDINAL)),
+    **{family: partial(single_step, family=family) for family in ("next_to", "away_from", "region", "shift")},
+    "sequence": _sequence, "conjunction": _conjunction, "inverted": inverted_reference, "referring": _referring,
+    "noisy": _noisy, "injection": _injection, "none": _none}
+CATEGORIES = tuple(BUILDERS)
 
 
 def _item(built: BuiltItem, scene: Scene, category: str) -> dict:
@@ -336,16 +336,14 @@ def category_counts(n: int, categories: tuple[str, ...]) -> dict[str, int]:
     return counts
 
 
-Builder = Callable[[Draw], tuple[BuiltItem, Scene]]
-
-
 def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] | None = None,
              builders: dict[str, Builder] | None = None) -> list[dict]:
     """``n`` scene instructions of ``split``, the same list for the same arguments, shuffled. ``builders``
     replaces the categories of this module by others (:mod:`nesyctl.scenes.language.hardening`)."""
     if split not in SPLITS:
         raise ConfigError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}")
-    known = CATEGORIES if builders is None else tuple(builders)
+    builders = builders or BUILDERS
+    known = tuple(builders)
     chosen = tuple(known if categories is None else categories)
     unknown = sorted(set(chosen) - set(known))
     if unknown or not chosen or n < 0:
@@ -357,7 +355,7 @@ def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] |
         for _ in range(count):
             for _attempt in range(MAX_ATTEMPTS):
                 draw = Draw(rng, split)
-                built, scene = _build(draw, category) if builders is None else builders[category](draw)
+                built, scene = builders[category](draw)
                 text = capitalize(built.text) if category != "noisy" else built.text
                 key = normalized_key(text)
                 if (draw.novel or _reserved_for_eval(key)) != (split == "eval") or key in seen:
@@ -370,4 +368,4 @@ def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] |
     return items
 
 
-__all__ = ["CATEGORIES", "FORMS", "NONE_KINDS", "SPLITS", "generate", "verbalize"]
+__all__ = ["BUILDERS", "CATEGORIES", "FORMS", "NONE_KINDS", "ONE_STEP_FAMILIES", "SPLITS", "generate", "verbalize"]

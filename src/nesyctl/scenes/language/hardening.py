@@ -51,7 +51,7 @@ SAME_MOVER_FAMILIES = ("pair", "pair", "region", "next_to", "away_from")
 
 
 def retraction(draw: Draw) -> tuple[g.BuiltItem, Scene]:
-    built, scene = g.single_step(draw, draw.rng.choice(("pair", "next_to", "away_from", "region", "shift")))
+    built, scene = g.single_step(draw, draw.rng.choice(g.ONE_STEP_FAMILIES))
     text = draw.pick(RETRACTIONS).format(goal=built.text.rstrip(".?"))
     return g.BuiltItem(text, NONE_PROGRAM, None, "retraction"), scene
 
