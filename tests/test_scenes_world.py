@@ -228,3 +228,13 @@ def test_the_scene_hardening_eval_file_is_exactly_reproducible():
 
     on_disk = read_jsonl("scene_hardening_eval.jsonl")
     assert on_disk == hardening.generate(200, seed=11, split="eval")  # the command in data/README.md
+
+
+@pytest.mark.parametrize("name", ["scene_handwritten.jsonl", "scene_handwritten_2.jsonl", "scene_handwritten_3.jsonl"])
+def test_each_hand_written_scene_file_loads_with_programs_over_its_own_objects(name):
+    from nesyctl.scenes.evaluation import load_scene_items
+
+    path = Path(__file__).resolve().parents[1] / "data" / name
+    items = load_scene_items(path)  # a step naming an object its scene lacks is a ConfigError
+    assert len({item["instruction"] for item in items}) == len(items)
+    assert any(item["program"] is None for item in items) and any(item["unordered"] for item in items)
