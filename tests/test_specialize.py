@@ -136,3 +136,50 @@ def test_the_program_hardening_round_is_mixed_in_only_when_asked_for():
     assert not [e for e in plain if e.category in HARDENING_CATEGORIES]
     assert len([e for e in mixed if e.category in HARDENING_CATEGORIES]) == 10 and len(mixed) == 40
     assert all(e.answer.endswith("\n") for e in mixed)
+
+
+class Killed(Exception):
+    """Stands for a kill -9 right after a checkpoint is written."""
+
+
+def _adapter_tensors(path: Path) -> dict:
+    import gguf
+
+    return {tensor.name: np.array(tensor.data) for tensor in gguf.GGUFReader(path).tensors}
+
+
+def test_a_killed_training_run_resumes_to_the_adapter_of_a_run_that_never_stopped(tmp_path):
+    from nesyctl.llm.embedded import model_path
+    from nesyctl.specialize.train import train_adapter
+
+    base = model_path("gemma3-270m")
+    config = SpecializeConfig(examples=6, hardening_examples=0, extended_hardening_examples=0,
+                              third_hardening_examples=0, fourth_hardening_examples=0, steps=4, batch_size=2,
+                              rank=2, first_layer=17, warmup_steps=1)
+    whole = train_adapter(base, tmp_path / "whole.gguf", config, log=lambda line: None, checkpoint_every=1)
+
+    def kill_after_step_2(line: str) -> None:
+        if line.startswith("checkpoint: step 2/"):
+            raise Killed
+
+    out = tmp_path / "resumed.gguf"
+    with pytest.raises(Killed):
+        train_adapter(base, out, config, log=kill_after_step_2, checkpoint_every=1)
+    assert not out.exists() and (tmp_path / "resumed.gguf.resume.pt").exists()
+    with pytest.raises(ConfigError, match="other options"):  # a different run does not pick it up
+        train_adapter(base, out, SpecializeConfig(**{**config.__dict__, "steps": 5}), log=lambda line: None)
+    lines: list[str] = []
+    resumed = train_adapter(base, out, config, log=lines.append, checkpoint_every=1)
+    assert lines[0].startswith("resuming at step 3/4") and not (tmp_path / "resumed.gguf.resume.pt").exists()
+    assert resumed["final_loss"] == whole["final_loss"]
+    expected, got = _adapter_tensors(tmp_path / "whole.gguf"), _adapter_tensors(out)
+    assert sorted(got) == sorted(expected) and all(np.array_equal(got[name], expected[name]) for name in expected)
+
+
+def test_a_corrupt_training_checkpoint_is_one_clear_error(tmp_path):
+    from nesyctl.llm.embedded import model_path
+    from nesyctl.specialize.train import train_adapter
+
+    (tmp_path / "a.gguf.resume.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ConfigError, match="not a readable training checkpoint.*delete it"):
+        train_adapter(model_path("gemma3-270m"), tmp_path / "a.gguf", SpecializeConfig(steps=1))

@@ -3,7 +3,8 @@
 The base is read from its GGUF file by transformers (dequantized to float32: the adapter is trained against the
 very weights llama.cpp will run). Only the label tokens carry loss. The prompts are short, so the batch is
 left-padded and the output layer (262k rows for Gemma) is applied to the answer positions only.
-Deterministic for a given config on one machine (seeded, fixed thread count).
+Deterministic for a given config on one machine (seeded, fixed thread count); a killed run started again with
+the same options resumes from its last checkpoint (:mod:`nesyctl.specialize.checkpoint`).
 """
 
 from __future__ import annotations
@@ -19,11 +20,13 @@ from nesyctl import __version__
 from nesyctl.errors import ConfigError
 from nesyctl.llm.base import file_sha256
 from nesyctl.llm.gguf_check import SPECIALIZATION_KEY
+from nesyctl.specialize import checkpoint
 from nesyctl.specialize.adapter_gguf import write_lora_gguf
 from nesyctl.specialize.config import SpecializeConfig
 from nesyctl.specialize.data import TrainingExample, program_examples, training_examples
 from nesyctl.symbolic.prompt import SPECIALIZED_RELATION_FORMAT
 
+CHECKPOINT_EVERY = 20  # steps (a few minutes of a full run)
 PROGRAM_FORMAT = "nesyctl-program-v1"  # = nesyctl.scenes.reasoner.PROGRAM_FORMAT (checked by the tests)
 
 INSTALL_HINT = "pip install 'nesyctl[specialize]' (transformers and peft)"
@@ -68,13 +71,16 @@ def _batch(torch, tokenizer, rows: list[TrainingExample]):
 
 
 def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConfig | None = None,
-                  log: Callable[[str], None] = print) -> dict:
-    """Fine-tune, write the adapter GGUF at ``out``, and return its summary (also stored in the file)."""
+                  log: Callable[[str], None] = print, checkpoint_every: int = CHECKPOINT_EVERY) -> dict:
+    """Fine-tune, write the adapter GGUF at ``out``, and return its summary (also stored in the file). Every
+    ``checkpoint_every`` steps the run's state goes to ``OUT.resume.pt``; a run that finds one goes on from it."""
     config = config or SpecializeConfig()
     torch, _, peft = _import_training_stack()
-    base_gguf = Path(base_gguf).expanduser()
+    base_gguf, out = Path(base_gguf).expanduser(), Path(out)
     if not base_gguf.is_file():
         raise ConfigError(f"base model {base_gguf} does not exist; pass --base with a .gguf file")
+    resume, key = checkpoint.resume_path(out), {"config": asdict(config), "base_sha256": file_sha256(base_gguf)}
+    saved = checkpoint.load(resume, torch, key)
     random.seed(config.seed)
     torch.manual_seed(config.seed)
     tokenizer, model = load_base(base_gguf, config.threads)
@@ -83,23 +89,19 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
                            target_modules=list(config.target_modules), layers_to_transform=layers)
     model = peft.get_peft_model(model, lora)
     causal_lm = model.base_model.model
-    if config.task == "program":
-        examples = program_examples(config.examples, config.seed, config.compound_examples,
-                                    config.hardening_examples)
-        fmt = PROGRAM_FORMAT
-    else:
-        examples = training_examples(config.examples, config.seed, config.hardening_examples,
-                                     config.extended_hardening_examples, config.third_hardening_examples,
-                                     config.fourth_hardening_examples)
-        fmt = SPECIALIZED_RELATION_FORMAT
+    examples = saved["examples"] if saved else _examples(config)
     order = random.Random(config.seed)
     optimizer = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad],
                                   lr=config.learning_rate, weight_decay=0.0)
     schedule = torch.optim.lr_scheduler.LambdaLR(optimizer, lambda step: min(1.0, (step + 1) / config.warmup_steps)
                                                  * max(0.05, 1.0 - step / config.steps))
+    progress = checkpoint.Progress(0, [], order.getstate(), [], 0.0)
+    if saved:
+        progress = checkpoint.restore(saved, torch, model, optimizer, schedule, order)
+        log(f"resuming at step {progress.step + 1}/{config.steps} from {resume}")
     model.train()
-    start, pool, losses = time.perf_counter(), [], []
-    for step in range(config.steps):
+    start, pool, losses = time.perf_counter() - progress.seconds, progress.pool, progress.losses
+    for step in range(progress.step, config.steps):
         rows = []
         while len(rows) < config.batch_size:
             if not pool:
@@ -118,15 +120,32 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
         losses.append(float(loss.detach()))
         if step % 20 == 0 or step == config.steps - 1:
             log(f"step {step + 1}/{config.steps}  loss {losses[-1]:.4f}  {time.perf_counter() - start:.0f} s")
-    summary = {"format": fmt, "nesyctl_version": __version__, "config": asdict(config),
-               "base_model": base_gguf.name, "base_sha256": file_sha256(base_gguf),
+        if (step + 1) % checkpoint_every == 0 and step + 1 < config.steps:
+            done = checkpoint.Progress(step + 1, pool, order.getstate(), losses, time.perf_counter() - start)
+            checkpoint.save(resume, torch, key, model, optimizer, schedule, examples, done)
+            log(f"checkpoint: step {step + 1}/{config.steps} in {resume}")
+    summary = {"format": _format(config), "nesyctl_version": __version__, "config": asdict(config),
+               "base_model": base_gguf.name, "base_sha256": key["base_sha256"],
                "final_loss": sum(losses[-20:]) / len(losses[-20:]), "train_seconds": time.perf_counter() - start}
     tensors = {name: value.detach().cpu().numpy() for name, value in model.state_dict().items() if "lora_" in name}
     architecture = _gguf_architecture(model.config.model_type)
-    write_lora_gguf(out, tensors, config.alpha, architecture, name=Path(out).stem,
-                    metadata={SPECIALIZATION_KEY: fmt,
+    write_lora_gguf(out, tensors, config.alpha, architecture, name=out.stem,
+                    metadata={SPECIALIZATION_KEY: summary["format"],
                               "nesyctl.summary": json.dumps(summary, sort_keys=True)})
+    resume.unlink(missing_ok=True)
     return summary
+
+
+def _examples(config: SpecializeConfig) -> list[TrainingExample]:
+    if config.task == "program":
+        return program_examples(config.examples, config.seed, config.compound_examples, config.hardening_examples)
+    return training_examples(config.examples, config.seed, config.hardening_examples,
+                             config.extended_hardening_examples, config.third_hardening_examples,
+                             config.fourth_hardening_examples)
+
+
+def _format(config: SpecializeConfig) -> str:
+    return PROGRAM_FORMAT if config.task == "program" else SPECIALIZED_RELATION_FORMAT
 
 
 def _gguf_architecture(model_type: str) -> str:
