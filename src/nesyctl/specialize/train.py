@@ -9,6 +9,8 @@ the same options resumes from its last checkpoint (:mod:`nesyctl.specialize.chec
 
 from __future__ import annotations
 
+import copy
+import functools
 import json
 import random
 import time
@@ -43,9 +45,18 @@ def _import_training_stack():
 
 
 def load_base(gguf_path: Path, threads: int):
-    """Tokenizer and float32 model of a GGUF file, through transformers' GGUF reader."""
-    torch, transformers, _ = _import_training_stack()
+    """Tokenizer and float32 model of a GGUF file, through transformers' GGUF reader; read once per process
+    (a couple of minutes for Gemma's 262k-token vocabulary), each caller gets its own copy of the model."""
+    torch, _, _ = _import_training_stack()
     torch.set_num_threads(threads)
+    stat = gguf_path.stat()
+    tokenizer, model = _read_base(gguf_path.resolve(), stat.st_mtime_ns, stat.st_size)
+    return tokenizer, copy.deepcopy(model)
+
+
+@functools.cache
+def _read_base(gguf_path: Path, _mtime_ns: int, _size: int):  # the file's mtime and size: a new file is re-read
+    torch, transformers, _ = _import_training_stack()
     kwargs = {"gguf_file": gguf_path.name}
     tokenizer = transformers.AutoTokenizer.from_pretrained(str(gguf_path.parent), **kwargs)
     model = transformers.AutoModelForCausalLM.from_pretrained(str(gguf_path.parent), dtype=torch.float32, **kwargs)
