@@ -27,7 +27,8 @@ def add_parser(subparsers) -> None:
         description="Fine-tune LoRA adapters of a GGUF base model on the generator's bank split, in the prompt "
         "the symbolic layer sends, and write them as a llama.cpp adapter. With the defaults this rebuilds the "
         "adapter of gemma3-270m-nesy (about 1 h 40 min on a 2-core AVX2 CPU), with --task program its "
-        "scene-program adapter. Needs: pip install 'nesyctl[specialize]'.")
+        "scene-program adapter. Every 20 steps the run's state is saved to OUT.resume.pt: run the same command again "
+        "after a kill to resume. Needs: pip install 'nesyctl[specialize]'.")
     parser.add_argument("--task", choices=TASKS, default="relation",
                         help="the relation prompt (the paper's task, default) or the scene program prompt")
     parser.add_argument("--base", default=None, metavar="FILE.gguf",
