@@ -172,6 +172,7 @@ def test_a_killed_training_run_resumes_to_the_adapter_of_a_run_that_never_stoppe
     resumed = train_adapter(base, out, config, log=lines.append, checkpoint_every=1)
     assert lines[0].startswith("resuming at step 3/4") and not (tmp_path / "resumed.gguf.resume.pt").exists()
     assert resumed["final_loss"] == whole["final_loss"]
+    assert (whole["resumed_at_steps"], resumed["resumed_at_steps"]) == ([], [2])
     expected, got = _adapter_tensors(tmp_path / "whole.gguf"), _adapter_tensors(out)
     assert sorted(got) == sorted(expected) and all(np.array_equal(got[name], expected[name]) for name in expected)
 

@@ -9,7 +9,7 @@ atomically, so a kill while writing leaves the previous one, and it is removed o
 from __future__ import annotations
 
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from nesyctl.errors import ConfigError
@@ -31,6 +31,7 @@ class Progress:
     order_state: tuple  # random.Random(seed).getstate() of the example order
     losses: list[float]
     seconds: float  # training time spent so far
+    resumed_at: list[int] = field(default_factory=list)  # the steps this run was resumed at, for its summary
 
 
 def save(path: Path, torch, key: dict, model, optimizer, schedule, examples: list[TrainingExample],
@@ -70,6 +71,7 @@ def restore(payload: dict, torch, model, optimizer, schedule, order) -> Progress
     torch.set_rng_state(payload["torch_rng"])
     progress = payload["progress"]
     order.setstate(_as_tuples(progress.order_state))
+    progress.resumed_at.append(progress.step)
     return progress
 
 

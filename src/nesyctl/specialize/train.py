@@ -132,12 +132,14 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
         if step % 20 == 0 or step == config.steps - 1:
             log(f"step {step + 1}/{config.steps}  loss {losses[-1]:.4f}  {time.perf_counter() - start:.0f} s")
         if (step + 1) % checkpoint_every == 0 and step + 1 < config.steps:
-            done = checkpoint.Progress(step + 1, pool, order.getstate(), losses, time.perf_counter() - start)
+            done = checkpoint.Progress(step + 1, pool, order.getstate(), losses, time.perf_counter() - start,
+                                       progress.resumed_at)
             checkpoint.save(resume, torch, key, model, optimizer, schedule, examples, done)
             log(f"checkpoint: step {step + 1}/{config.steps} in {resume}")
     summary = {"format": _format(config), "nesyctl_version": __version__, "config": asdict(config),
                "base_model": base_gguf.name, "base_sha256": key["base_sha256"],
-               "final_loss": sum(losses[-20:]) / len(losses[-20:]), "train_seconds": time.perf_counter() - start}
+               "final_loss": sum(losses[-20:]) / len(losses[-20:]), "train_seconds": time.perf_counter() - start,
+               "resumed_at_steps": progress.resumed_at}
     tensors = {name: value.detach().cpu().numpy() for name, value in model.state_dict().items() if "lora_" in name}
     architecture = _gguf_architecture(model.config.model_type)
     write_lora_gguf(out, tensors, config.alpha, architecture, name=out.stem,
