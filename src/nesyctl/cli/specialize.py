@@ -13,8 +13,8 @@ from nesyctl.errors import ConfigError
 DEFAULT_OUT = {"relation": "runs/specialize/gemma3-270m-nesy.gguf",
                "program": "runs/specialize/gemma3-270m-nesy-program.gguf"}
 INT_OPTIONS = ("examples", "hardening_examples", "extended_hardening_examples", "third_hardening_examples",
-               "fourth_hardening_examples", "compound_examples", "steps", "batch_size", "rank", "first_layer", "seed",
-               "threads")
+               "fourth_hardening_examples", "second_hardening_examples", "none_examples", "compound_examples",
+               "steps", "batch_size", "rank", "first_layer", "seed", "threads")
 FLOAT_OPTIONS = ("learning_rate", "alpha", "dropout")
 
 
@@ -33,6 +33,9 @@ def add_parser(subparsers) -> None:
                         help="the relation prompt (the paper's task, default) or the scene program prompt")
     parser.add_argument("--base", default=None, metavar="FILE.gguf",
                         help="base model file (default: the embedded gemma3-270m)")
+    parser.add_argument("--init-adapter", default=None, metavar="FILE.gguf",
+                        help="start from this adapter's weights (same --rank, --alpha, --first-layer) instead of "
+                             "fresh ones: a further round on top of a trained adapter")
     parser.add_argument("--out", default=None, help=f"adapter file to write (default {DEFAULT_OUT['relation']}, "
                                                      f"or {DEFAULT_OUT['program']} with --task program)")
     for names, kind in ((INT_OPTIONS, int), (FLOAT_OPTIONS, checks.finite_float)):
@@ -52,25 +55,29 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or DEFAULT_OUT[args.task]
     base = Path(args.base).expanduser() if args.base else _embedded_base()
     _check_gguf(base)
+    init_adapter = Path(args.init_adapter).expanduser() if args.init_adapter else None
+    if init_adapter:
+        _check_gguf(init_adapter, "--init-adapter")
     checks.writable_file(Path(out))  # before hours of training, not after
-    summary = train_adapter(base, out, config, log=lambda line: print(line, file=sys.stderr, flush=True))
+    summary = train_adapter(base, out, config, log=lambda line: print(line, file=sys.stderr, flush=True),
+                            init_adapter=init_adapter)
     print(output.dumps({"adapter": out, **summary}, sort_keys=True))
     print(f"use it: --model 'gguf:{base}?lora={out}'", file=sys.stderr)
     return 0
 
 
-def _check_gguf(path: Path) -> None:
+def _check_gguf(path: Path, option: str = "--base") -> None:
     if path.is_dir():
-        raise ConfigError(f"--base {path} is a folder; pass a .gguf model file")
+        raise ConfigError(f"{option} {path} is a folder; pass a .gguf file")
     try:
         with path.open("rb") as handle:
             magic = handle.read(4)
     except OSError as error:
-        raise ConfigError(f"--base {path}: cannot read it ({error.strerror or error}); pass a .gguf model "
+        raise ConfigError(f"{option} {path}: cannot read it ({error.strerror or error}); pass a .gguf "
                           "file") from None
     if magic != b"GGUF":
-        raise ConfigError(f"--base {path} is not a GGUF model file; pass a .gguf file (e.g. the embedded "
-                          "gemma3-270m, the default)")
+        hint = "the embedded gemma3-270m, the default" if option == "--base" else "one nesyctl specialize wrote"
+        raise ConfigError(f"{option} {path} is not a GGUF file; pass a .gguf file (e.g. {hint})")
 
 
 def _embedded_base() -> Path:

@@ -3,7 +3,8 @@
 A PEFT LoRA layer adds ``(alpha / r) * B @ A @ x`` to a linear layer ``W @ x``. llama.cpp reads the pair as
 tensors ``<gguf name>.lora_a`` (shape r x in) and ``<gguf name>.lora_b`` (out x r) with the key
 ``adapter.lora.alpha``, the layout llama.cpp's own ``convert_lora_to_gguf.py`` writes. This module writes that
-layout directly from the trained tensors, so no llama.cpp checkout is needed.
+layout directly from the trained tensors, so no llama.cpp checkout is needed, and reads it back to start a run
+from an existing adapter.
 """
 
 from __future__ import annotations
@@ -58,3 +59,34 @@ def write_lora_gguf(path: str | Path, tensors: Mapping[str, np.ndarray], alpha: 
     writer.write_tensors_to_file()
     writer.close()
     return path
+
+
+def read_lora_gguf(path: str | Path) -> tuple[dict[str, np.ndarray], float]:
+    """The GGUF-named tensors (float32) and alpha of an adapter file written by :func:`write_lora_gguf`."""
+    import gguf
+
+    try:
+        reader = gguf.GGUFReader(str(path))
+        alpha = float(reader.fields[gguf.Keys.Adapter.LORA_ALPHA].contents())
+        tensors = {tensor.name: np.array(tensor.data, dtype=np.float32) for tensor in reader.tensors}
+    except (OSError, KeyError, ValueError) as error:
+        raise ConfigError(f"{path} is not a LoRA adapter GGUF file ({type(error).__name__}: {error}); pass an "
+                          "adapter written by nesyctl specialize") from None
+    return tensors, alpha
+
+
+def load_lora_into(model, path: str | Path, alpha: float) -> None:
+    """Set the LoRA weights of a PEFT ``model`` to the adapter at ``path``, which must have exactly its layers,
+    modules, rank and ``alpha``; ConfigError otherwise."""
+    import torch
+
+    tensors, file_alpha = read_lora_gguf(path)
+    state = {name: value for name, value in model.state_dict().items() if "lora_" in name}
+    names = {gguf_tensor_name(name): name for name in state}
+    shapes_match = all(name in tensors and tensors[name].shape == tuple(state[peft].shape)
+                       for name, peft in names.items())
+    if file_alpha != alpha or set(tensors) != set(names) or not shapes_match:
+        raise ConfigError(f"the adapter {path} does not fit this run (alpha {file_alpha}, {len(tensors)} tensors; "
+                          f"the run has alpha {alpha}, {len(names)}): pass the same --rank, --alpha and --first-layer "
+                          "it was trained with")
+    model.load_state_dict({peft: torch.from_numpy(tensors[name]) for name, peft in names.items()}, strict=False)

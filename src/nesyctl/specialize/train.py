@@ -23,7 +23,7 @@ from nesyctl.errors import ConfigError
 from nesyctl.llm.base import file_sha256
 from nesyctl.llm.gguf_check import SPECIALIZATION_KEY
 from nesyctl.specialize import checkpoint
-from nesyctl.specialize.adapter_gguf import write_lora_gguf
+from nesyctl.specialize.adapter_gguf import load_lora_into, write_lora_gguf
 from nesyctl.specialize.config import SpecializeConfig
 from nesyctl.specialize.data import TrainingExample, program_examples, training_examples
 from nesyctl.symbolic.prompt import SPECIALIZED_RELATION_FORMAT
@@ -82,15 +82,21 @@ def _batch(torch, tokenizer, rows: list[TrainingExample]):
 
 
 def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConfig | None = None,
-                  log: Callable[[str], None] = print, checkpoint_every: int = CHECKPOINT_EVERY) -> dict:
-    """Fine-tune, write the adapter GGUF at ``out``, and return its summary (also stored in the file). Every
+                  log: Callable[[str], None] = print, checkpoint_every: int = CHECKPOINT_EVERY,
+                  init_adapter: str | Path | None = None) -> dict:
+    """Fine-tune, write the adapter GGUF at ``out``, and return its summary (also stored in the file). The LoRA
+    weights start from ``init_adapter`` (an adapter file of the same shape) if given, else fresh. Every
     ``checkpoint_every`` steps the run's state goes to ``OUT.resume.pt``; a run that finds one goes on from it."""
     config = config or SpecializeConfig()
     torch, _, peft = _import_training_stack()
     base_gguf, out = Path(base_gguf).expanduser(), Path(out)
-    if not base_gguf.is_file():
-        raise ConfigError(f"base model {base_gguf} does not exist; pass --base with a .gguf file")
-    resume, key = checkpoint.resume_path(out), {"config": asdict(config), "base_sha256": file_sha256(base_gguf)}
+    for role, path in (("base model", base_gguf), ("--init-adapter", init_adapter)):
+        if path is not None and not Path(path).expanduser().is_file():
+            raise ConfigError(f"{role} {path} does not exist; pass a .gguf file")
+    init_adapter = Path(init_adapter).expanduser() if init_adapter is not None else None
+    key = {"config": asdict(config), "base_sha256": file_sha256(base_gguf),
+           "init_adapter_sha256": file_sha256(init_adapter) if init_adapter else None}
+    resume = checkpoint.resume_path(out)
     saved = checkpoint.load(resume, torch, key)
     random.seed(config.seed)
     torch.manual_seed(config.seed)
@@ -99,6 +105,9 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
     lora = peft.LoraConfig(r=config.rank, lora_alpha=config.alpha, lora_dropout=config.dropout,
                            target_modules=list(config.target_modules), layers_to_transform=layers)
     model = peft.get_peft_model(model, lora)
+    if init_adapter and not saved:
+        load_lora_into(model, init_adapter, config.alpha)
+        log(f"starting from the adapter {init_adapter}")
     causal_lm = model.base_model.model
     examples = saved["examples"] if saved else _examples(config)
     order = random.Random(config.seed)
@@ -138,6 +147,8 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
             log(f"checkpoint: step {step + 1}/{config.steps} in {resume}")
     summary = {"format": _format(config), "nesyctl_version": __version__, "config": asdict(config),
                "base_model": base_gguf.name, "base_sha256": key["base_sha256"],
+               "init_adapter": init_adapter.name if init_adapter else None,
+               "init_adapter_sha256": key["init_adapter_sha256"],
                "final_loss": sum(losses[-20:]) / len(losses[-20:]), "train_seconds": time.perf_counter() - start,
                "resumed_at_steps": progress.resumed_at}
     tensors = {name: value.detach().cpu().numpy() for name, value in model.state_dict().items() if "lora_" in name}
@@ -151,7 +162,8 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
 
 def _examples(config: SpecializeConfig) -> list[TrainingExample]:
     if config.task == "program":
-        return program_examples(config.examples, config.seed, config.compound_examples, config.hardening_examples)
+        return program_examples(config.examples, config.seed, config.compound_examples, config.hardening_examples,
+                                config.second_hardening_examples, config.none_examples)
     return training_examples(config.examples, config.seed, config.hardening_examples,
                              config.extended_hardening_examples, config.third_hardening_examples,
                              config.fourth_hardening_examples)
