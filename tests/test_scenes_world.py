@@ -197,6 +197,28 @@ def test_the_hardening_round_is_by_name_seeded_disjoint_and_grounds_to_its_progr
         hardening.generate(5, 0, categories=("sequence",))
 
 
+def test_the_second_hardening_round_is_seeded_disjoint_and_grounds_to_its_programs():
+    from nesyctl.scenes.language import hardening, second_hardening
+
+    bank, evaluation = second_hardening.generate(80, 3, "bank"), second_hardening.generate(40, 4, "eval")
+    assert bank == second_hardening.generate(80, 3, "bank")
+    categories = second_hardening.SECOND_HARDENING_CATEGORIES
+    assert {item["category"] for item in bank} == set(categories)
+    assert not set(categories) & {*CATEGORIES, *hardening.HARDENING_CATEGORIES}
+    assert not {item["instruction"].lower() for item in bank} & {item["instruction"].lower() for item in evaluation}
+    assert_each_parse_grounds_to_its_program(bank + evaluation)
+    by_category = {c: [i for i in bank + evaluation if i["category"] == c] for c in categories}
+    assert all(item["program"] is None for item in by_category["goal_question"])
+    assert all(item["instruction"].endswith("?") for item in by_category["goal_question"])
+    for item in by_category["guarded_direct"]:  # the guard names an object that does not move
+        assert len(item["program"]["steps"]) == 1
+    for item in by_category["comparative_pick"]:  # one of two of a kind, picked at an extreme
+        step = parse_text(item["parse"], 3).steps[0]
+        picks = {step.move.pick, getattr(step.target, "pick", None)}
+        assert picks & {"top", "bottom", "left", "right"}
+    assert all(item["program"] is not None for item in by_category["elliptical_correction"])
+
+
 def test_verbalized_programs_ground_back_to_the_same_program():
     rng = np.random.default_rng(9)
     for family in FAMILIES:
@@ -230,7 +252,15 @@ def test_the_scene_hardening_eval_file_is_exactly_reproducible():
     assert on_disk == hardening.generate(200, seed=11, split="eval")  # the command in data/README.md
 
 
-@pytest.mark.parametrize("name", ["scene_handwritten.jsonl", "scene_handwritten_2.jsonl", "scene_handwritten_3.jsonl"])
+def test_the_scene_second_hardening_eval_file_is_exactly_reproducible():
+    from nesyctl.scenes.language import second_hardening
+
+    on_disk = read_jsonl("scene_second_hardening_eval.jsonl")
+    assert on_disk == second_hardening.generate(200, seed=12, split="eval")  # the command in data/README.md
+
+
+@pytest.mark.parametrize("name", ["scene_handwritten.jsonl", "scene_handwritten_2.jsonl", "scene_handwritten_3.jsonl",
+                                  "scene_handwritten_4.jsonl"])
 def test_each_hand_written_scene_file_loads_with_programs_over_its_own_objects(name):
     from nesyctl.scenes.evaluation import load_scene_items
 

@@ -128,13 +128,18 @@ def test_a_later_hardening_round_is_mixed_in_only_when_asked_for(hardening_round
     assert len([e for e in mixed if e.category in categories]) == 20 and len(mixed) == 60
 
 
-def test_the_program_hardening_round_is_mixed_in_only_when_asked_for():
+def test_the_program_hardening_rounds_are_mixed_in_only_when_asked_for():
     from nesyctl.scenes.language.hardening import HARDENING_CATEGORIES
+    from nesyctl.scenes.language.second_hardening import SECOND_HARDENING_CATEGORIES
     from nesyctl.specialize.data import program_examples
 
-    plain, mixed = program_examples(30, seed=3), program_examples(30, seed=3, hardening=10)
-    assert not [e for e in plain if e.category in HARDENING_CATEGORIES]
-    assert len([e for e in mixed if e.category in HARDENING_CATEGORIES]) == 10 and len(mixed) == 40
+    plain, mixed = program_examples(30, seed=3), program_examples(30, seed=3, hardening=10, second_hardening=8)
+    rounds = (*HARDENING_CATEGORIES, *SECOND_HARDENING_CATEGORIES)
+    assert not [e for e in plain if e.category in rounds]
+    assert len([e for e in mixed if e.category in HARDENING_CATEGORIES]) == 10 and len(mixed) == 48
+    assert len([e for e in mixed if e.category in SECOND_HARDENING_CATEGORIES]) == 8
+    with_none = program_examples(30, seed=3, extra_none=6)  # and more of the generator's own `none` items
+    assert sum(e.relation == "none" for e in with_none) == sum(e.relation == "none" for e in plain) + 6
     assert all(e.answer.endswith("\n") for e in mixed)
 
 
@@ -184,3 +189,28 @@ def test_a_corrupt_training_checkpoint_is_one_clear_error(tmp_path):
     (tmp_path / "a.gguf.resume.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(ConfigError, match="not a readable training checkpoint.*delete it"):
         train_adapter(model_path("gemma3-270m"), tmp_path / "a.gguf", SpecializeConfig(steps=1))
+
+
+def test_a_run_can_start_from_an_adapter_of_the_same_shape_and_refuses_one_of_another(tmp_path):
+    from nesyctl.llm.base import file_sha256
+    from nesyctl.llm.embedded import model_path
+    from nesyctl.specialize.train import train_adapter
+
+    base = model_path("gemma3-270m")
+    config = SpecializeConfig(examples=6, hardening_examples=0, extended_hardening_examples=0,
+                              third_hardening_examples=0, fourth_hardening_examples=0, steps=3, batch_size=2,
+                              rank=2, first_layer=17, warmup_steps=1)
+    first = tmp_path / "first.gguf"
+    train_adapter(base, first, config, log=lambda line: None)
+    # a step so small it changes nothing: the result is the starting adapter (a fresh start has lora_b = 0)
+    still = SpecializeConfig(**{**config.__dict__, "steps": 1, "learning_rate": 1e-12})
+    lines: list[str] = []
+    summary = train_adapter(base, tmp_path / "next.gguf", still, log=lines.append, init_adapter=first)
+    assert lines[0] == f"starting from the adapter {first}"
+    assert summary["init_adapter_sha256"] == file_sha256(first)
+    start, got = _adapter_tensors(first), _adapter_tensors(tmp_path / "next.gguf")
+    assert any(np.abs(value).max() > 0 for name, value in start.items() if name.endswith("lora_b"))
+    assert sorted(got) == sorted(start) and all(np.array_equal(got[name], start[name]) for name in start)
+    with pytest.raises(ConfigError, match="does not fit this run.*--rank"):
+        train_adapter(base, tmp_path / "other.gguf", SpecializeConfig(**{**config.__dict__, "rank": 4}),
+                      log=lambda line: None, init_adapter=first)

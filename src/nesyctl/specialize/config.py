@@ -23,6 +23,8 @@ class SpecializeConfig:
     extended_hardening_examples: int = 1800  # and of their second round (stated goals, "has" inversions ...)
     third_hardening_examples: int = 1200  # and of their third (fronted negatives, diagonals, overlap ...)
     fourth_hardening_examples: int = 900  # and of their fourth (blue-subject goals, pick and place, dictations)
+    second_hardening_examples: int = 0  # program task: of its second round (guarded goals, "make that the left" ...)
+    none_examples: int = 0  # program task: extra items of the generator's `none` category (contradictions ...)
     compound_examples: int = 0  # program task: extra sequences (2 shares), conjunctions, inverted, diagonal, referring
     steps: int = 960
     batch_size: int = 8
@@ -53,7 +55,8 @@ class SpecializeConfig:
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
         for name in ("hardening_examples", "extended_hardening_examples", "third_hardening_examples",
-                     "fourth_hardening_examples", "compound_examples"):
+                     "fourth_hardening_examples", "second_hardening_examples", "none_examples",
+                     "compound_examples"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.learning_rate <= 0 or not 0 <= self.dropout < 1 or self.first_layer < 0:

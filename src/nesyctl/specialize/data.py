@@ -76,12 +76,16 @@ def training_examples(n: int, seed: int, hardening: int = 0, extended: int = 0, 
 COMPOUND_SHARES = {"sequence": 2, "conjunction": 1, "inverted": 1, "pair_diagonal": 1, "referring": 1}
 
 
-def program_examples(n: int, seed: int, compound: int = 0, hardening: int = 0) -> list[TrainingExample]:
+def program_examples(n: int, seed: int, compound: int = 0, hardening: int = 0,
+                     second_hardening: int = 0, extra_none: int = 0) -> list[TrainingExample]:
     """``n`` scene instructions of the bank split in the program prompt, answered by their description program,
-    ``compound`` more split by :data:`COMPOUND_SHARES` (category k of them drawn with seed + 1 + k) and
+    ``compound`` more split by :data:`COMPOUND_SHARES` (category k of them drawn with seed + 1 + k),
     ``hardening`` of the program hardening round (:mod:`nesyctl.scenes.language.hardening`, drawn with the next
-    seed), shuffled together."""
+    seed), ``second_hardening`` of its second round (:mod:`nesyctl.scenes.language.second_hardening`, the seed
+    after) and ``extra_none`` more of the generator's ``none`` category (the seed after that: contradictions and
+    unsupported requests, against a correction round read as "the last clause counts"), shuffled together."""
     from nesyctl.scenes.language import hardening as scene_hardening
+    from nesyctl.scenes.language import second_hardening as scene_second_hardening
     from nesyctl.scenes.language.bank import load_scene_normalizer
     from nesyctl.scenes.language.generator import generate as generate_scene
     from nesyctl.scenes.reasoner import program_prompt
@@ -98,7 +102,13 @@ def program_examples(n: int, seed: int, compound: int = 0, hardening: int = 0) -
     if hardening:
         items += scene_hardening.generate(hardening, seed + HARDENING_SEED_OFFSET + len(COMPOUND_SHARES),
                                           split=BANK_SPLIT)
-    if compound or hardening:
+    if second_hardening:
+        second_seed = seed + HARDENING_SEED_OFFSET + len(COMPOUND_SHARES) + 1
+        items += scene_second_hardening.generate(second_hardening, second_seed, split=BANK_SPLIT)
+    if extra_none:
+        items += generate_scene(extra_none, seed + HARDENING_SEED_OFFSET + len(COMPOUND_SHARES) + 2, split=BANK_SPLIT,
+                                categories=("none",))
+    if compound or hardening or second_hardening or extra_none:
         random.Random(seed).shuffle(items)
     return [TrainingExample(program_prompt(normalizer(item["instruction"])), f" {item['parse']}\n",
                             item["parse"].split()[4] if item["parse"] != "none" else "none", item["category"])
