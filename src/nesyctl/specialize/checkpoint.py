@@ -70,11 +70,7 @@ def restore(payload: dict, torch, model, optimizer, schedule, order) -> Progress
     schedule.load_state_dict(payload["schedule"])
     torch.set_rng_state(payload["torch_rng"])
     progress = payload["progress"]
-    order.setstate(_as_tuples(progress.order_state))
+    order.setstate(progress.order_state)  # torch's pickle keeps getstate's nested tuples
     progress.resumed_at.append(progress.step)
     return progress
 
-
-def _as_tuples(value):
-    """random.Random.setstate wants the nested tuples getstate gave; a round trip may hand back lists."""
-    return tuple(_as_tuples(item) for item in value) if isinstance(value, list | tuple) else value
