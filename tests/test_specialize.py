@@ -214,3 +214,12 @@ def test_a_run_can_start_from_an_adapter_of_the_same_shape_and_refuses_one_of_an
     with pytest.raises(ConfigError, match="does not fit this run.*--rank"):
         train_adapter(base, tmp_path / "other.gguf", SpecializeConfig(**{**config.__dict__, "rank": 4}),
                       log=lambda line: None, init_adapter=first)
+
+
+def test_a_model_file_passed_as_the_start_adapter_is_one_clear_error(tmp_path):
+    from nesyctl.llm.embedded import model_path
+    from nesyctl.specialize.train import train_adapter
+
+    base = model_path("gemma3-270m")
+    with pytest.raises(ConfigError, match="is not a LoRA adapter GGUF file.*nesyctl specialize"):
+        train_adapter(base, tmp_path / "a.gguf", SpecializeConfig(steps=1, first_layer=17), init_adapter=base)

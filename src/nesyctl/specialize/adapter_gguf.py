@@ -69,7 +69,7 @@ def read_lora_gguf(path: str | Path) -> tuple[dict[str, np.ndarray], float]:
         reader = gguf.GGUFReader(str(path))
         alpha = float(reader.fields[gguf.Keys.Adapter.LORA_ALPHA].contents())
         tensors = {tensor.name: np.array(tensor.data, dtype=np.float32) for tensor in reader.tensors}
-    except (OSError, KeyError, ValueError) as error:
+    except Exception as error:  # gguf raises many kinds for a truncated or foreign file
         raise ConfigError(f"{path} is not a LoRA adapter GGUF file ({type(error).__name__}: {error}); pass an "
                           "adapter written by nesyctl specialize") from None
     return tensors, alpha
