@@ -99,15 +99,13 @@ def program_examples(n: int, seed: int, compound: int = 0, hardening: int = 0,
         for offset, (category, count) in enumerate(counts.items()):
             items += generate_scene(count, seed + HARDENING_SEED_OFFSET + offset, split=BANK_SPLIT,
                                     categories=(category,))
+    round_seed = seed + HARDENING_SEED_OFFSET + len(COMPOUND_SHARES)  # the seed after the compound categories'
     if hardening:
-        items += scene_hardening.generate(hardening, seed + HARDENING_SEED_OFFSET + len(COMPOUND_SHARES),
-                                          split=BANK_SPLIT)
+        items += scene_hardening.generate(hardening, round_seed, split=BANK_SPLIT)
     if second_hardening:
-        second_seed = seed + HARDENING_SEED_OFFSET + len(COMPOUND_SHARES) + 1
-        items += scene_second_hardening.generate(second_hardening, second_seed, split=BANK_SPLIT)
+        items += scene_second_hardening.generate(second_hardening, round_seed + 1, split=BANK_SPLIT)
     if extra_none:
-        items += generate_scene(extra_none, seed + HARDENING_SEED_OFFSET + len(COMPOUND_SHARES) + 2, split=BANK_SPLIT,
-                                categories=("none",))
+        items += generate_scene(extra_none, round_seed + 2, split=BANK_SPLIT, categories=("none",))
     if compound or hardening or second_hardening or extra_none:
         random.Random(seed).shuffle(items)
     return [TrainingExample(program_prompt(normalizer(item["instruction"])), f" {item['parse']}\n",

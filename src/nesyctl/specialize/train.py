@@ -90,10 +90,10 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
     config = config or SpecializeConfig()
     torch, _, peft = _import_training_stack()
     base_gguf, out = Path(base_gguf).expanduser(), Path(out)
-    for role, path in (("base model", base_gguf), ("--init-adapter", init_adapter)):
-        if path is not None and not Path(path).expanduser().is_file():
-            raise ConfigError(f"{role} {path} does not exist; pass a .gguf file")
     init_adapter = Path(init_adapter).expanduser() if init_adapter is not None else None
+    for role, path in (("base model", base_gguf), ("--init-adapter", init_adapter)):
+        if path is not None and not path.is_file():
+            raise ConfigError(f"{role} {path} does not exist; pass a .gguf file")
     key = {"config": asdict(config), "base_sha256": file_sha256(base_gguf),
            "init_adapter_sha256": file_sha256(init_adapter) if init_adapter else None}
     resume = checkpoint.resume_path(out)
