@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from nesyctl.errors import ConfigError, ModelNotFoundError
-from nesyctl.specialize.adapter_gguf import gguf_tensor_name, write_lora_gguf
+from nesyctl.specialize.adapter_gguf import gguf_tensor_name, read_lora_gguf, write_lora_gguf
 from nesyctl.specialize.config import SpecializeConfig
 from nesyctl.specialize.data import training_examples
 from nesyctl.symbolic.prompt import RELATION_ANSWER_PREFIX, SPECIALIZED_RELATION_FORMAT
@@ -147,12 +147,6 @@ class Killed(Exception):
     """Stands for a kill -9 right after a checkpoint is written."""
 
 
-def _adapter_tensors(path: Path) -> dict:
-    import gguf
-
-    return {tensor.name: np.array(tensor.data) for tensor in gguf.GGUFReader(path).tensors}
-
-
 def test_a_killed_training_run_resumes_to_the_adapter_of_a_run_that_never_stopped(tmp_path):
     from nesyctl.llm.embedded import model_path
     from nesyctl.specialize.train import train_adapter
@@ -178,7 +172,7 @@ def test_a_killed_training_run_resumes_to_the_adapter_of_a_run_that_never_stoppe
     assert lines[0].startswith("resuming at step 3/4") and not (tmp_path / "resumed.gguf.resume.pt").exists()
     assert resumed["final_loss"] == whole["final_loss"]
     assert (whole["resumed_at_steps"], resumed["resumed_at_steps"]) == ([], [2])
-    expected, got = _adapter_tensors(tmp_path / "whole.gguf"), _adapter_tensors(out)
+    expected, got = read_lora_gguf(tmp_path / "whole.gguf")[0], read_lora_gguf(out)[0]
     assert sorted(got) == sorted(expected) and all(np.array_equal(got[name], expected[name]) for name in expected)
 
 
@@ -208,7 +202,7 @@ def test_a_run_can_start_from_an_adapter_of_the_same_shape_and_refuses_one_of_an
     summary = train_adapter(base, tmp_path / "next.gguf", still, log=lines.append, init_adapter=first)
     assert lines[0] == f"starting from the adapter {first}"
     assert summary["init_adapter_sha256"] == file_sha256(first)
-    start, got = _adapter_tensors(first), _adapter_tensors(tmp_path / "next.gguf")
+    start, got = read_lora_gguf(first)[0], read_lora_gguf(tmp_path / "next.gguf")[0]
     assert any(np.abs(value).max() > 0 for name, value in start.items() if name.endswith("lora_b"))
     assert sorted(got) == sorted(start) and all(np.array_equal(got[name], start[name]) for name in start)
     with pytest.raises(ConfigError, match="does not fit this run.*--rank"):

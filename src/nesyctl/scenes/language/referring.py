@@ -32,7 +32,8 @@ CENTRE = np.array([400.0, 400.0])
 FORMS = ("full", "color", "shape", "extreme", "relative")
 
 
-def _measure(pick: str, positions: np.ndarray, anchor: np.ndarray | None = None) -> np.ndarray:
+def pick_measure(pick: str, positions: np.ndarray, anchor: np.ndarray | None = None) -> np.ndarray:
+    """Per object, how far it is from being ``pick`` ("top", "nearest" to ``anchor`` ...): lowest is best."""
     x, y = positions[:, 0], positions[:, 1]
     if pick in ("nearest", "farthest"):
         distance = np.linalg.norm(positions - anchor, axis=1)
@@ -41,7 +42,8 @@ def _measure(pick: str, positions: np.ndarray, anchor: np.ndarray | None = None)
             "center": np.linalg.norm(positions - CENTRE, axis=1)}[pick]
 
 
-def _unique_best(candidates: list[int], index: int, measure: np.ndarray) -> bool:
+def picked_uniquely(candidates: list[int], index: int, measure: np.ndarray) -> bool:
+    """Object ``index`` is the best of ``candidates`` by ``measure``, by PICK_MARGIN_PX at least."""
     if index not in candidates or len(candidates) < 2:
         return False
     values = sorted(measure[candidates])
@@ -58,7 +60,8 @@ def _class_noun(draw: Draw, color: str, shape: str) -> str:
     return f"{color} {noun(draw, shape)}"
 
 
-def _fits(scene: Scene, color: str, shape: str) -> list[int]:
+def matching(scene: Scene, color: str, shape: str) -> list[int]:
+    """The indices of the objects of the class (color, shape); ANY matches every value."""
     return [i for i, item in enumerate(scene.objects) if color in (ANY, item.color) and shape in (ANY, item.shape)]
 
 
@@ -66,15 +69,15 @@ def options(scene: Scene, index: int) -> dict[str, list[tuple[str, str, str]]]:
     """Per form, the (color, shape, pick) classes under which object ``index`` is named uniquely."""
     item, positions = scene.objects[index], scene.positions()
     found: dict[str, list] = {"full": [(item.color, item.shape, NO_PICK)]}
-    if len(_fits(scene, item.color, ANY)) == 1:
+    if len(matching(scene, item.color, ANY)) == 1:
         found["color"] = [(item.color, ANY, NO_PICK)]
-    if len(_fits(scene, ANY, item.shape)) == 1:
+    if len(matching(scene, ANY, item.shape)) == 1:
         found["shape"] = [(ANY, item.shape, NO_PICK)]
     extremes = []
     for color, shape in ((ANY, ANY), (ANY, item.shape), (item.color, ANY)):
-        candidates = _fits(scene, color, shape)
+        candidates = matching(scene, color, shape)
         for pick in vocab.EXTREME_PHRASES:
-            if _unique_best(candidates, index, _measure(pick, positions)):
+            if picked_uniquely(candidates, index, pick_measure(pick, positions)):
                 extremes.append((color, shape, pick))
     if extremes:
         found["extreme"] = extremes
@@ -114,9 +117,9 @@ def _relative_option(draw: Draw, scene: Scene, index: int) -> tuple[str, Descrip
     for anchor in others:
         words, anchor_description = refer(draw, scene, anchor, forms=("full", "color", "shape"))
         for color, shape in ((ANY, item.shape), (item.color, ANY), (ANY, ANY)):
-            candidates = [i for i in _fits(scene, color, shape) if i != anchor]
+            candidates = [i for i in matching(scene, color, shape) if i != anchor]
             for pick in ("nearest", "farthest"):
-                if _unique_best(candidates, index, _measure(pick, positions, positions[anchor])):
+                if picked_uniquely(candidates, index, pick_measure(pick, positions, positions[anchor])):
                     text = draw.pick(vocab.RELATIVE_PHRASES[pick]).format(
                         noun=_class_noun(draw, color, shape), ref=words)
                     return text, Description(color, shape, pick, anchor_description)
@@ -128,7 +131,7 @@ def ambiguous(draw: Draw, scene: Scene) -> tuple[str, Description] | None:
     classes = [(ANY, shape) for shape in SHAPES] + [(color, ANY) for color in COLORS]
     draw.rng.shuffle(classes)
     for color, shape in classes:
-        if len(_fits(scene, color, shape)) >= 2:
+        if len(matching(scene, color, shape)) >= 2:
             return f"the {_class_noun(draw, color, shape)}", Description(color, shape)
     return None
 

@@ -21,7 +21,7 @@ from nesyctl.language.sampling import Draw, capitalize
 from nesyctl.language.vocabulary import _pool
 from nesyctl.scenes.language import generator as g
 from nesyctl.scenes.language import vocabulary as vocab
-from nesyctl.scenes.language.referring import _fits, _measure, _unique_best, noun, refer
+from nesyctl.scenes.language.referring import matching, noun, pick_measure, picked_uniquely, refer
 from nesyctl.scenes.parse import ANY, NONE_PROGRAM, Description, ParsedProgram, ParsedStep
 from nesyctl.scenes.program import IN_REGION, Step, target_kind
 from nesyctl.scenes.scene import Scene
@@ -128,9 +128,9 @@ def _comparative(draw: Draw, scene: Scene, index: int) -> tuple[str, Description
     classes = [(ANY, item.shape), (item.color, ANY)]
     draw.rng.shuffle(classes)
     for color, shape in classes:
-        candidates = _fits(scene, color, shape)
+        candidates = matching(scene, color, shape)
         picks = [p for p in COMPARATIVES if len(candidates) == 2
-                 and _unique_best(candidates, index, _measure(p, positions))]
+                 and picked_uniquely(candidates, index, pick_measure(p, positions))]
         if picks:
             pick = draw.rng.choice(picks)
             word = noun(draw, shape) if color == ANY else f"{color} {draw.pick(vocab.GENERIC_NOUNS)}"
