@@ -24,7 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SETS = (ROOT.parent / "shared/data/scene_instructions_dev.jsonl", ROOT / "data/scene_handwritten.jsonl",
         ROOT / "data/scene_handwritten_2.jsonl", ROOT / "data/scene_handwritten_3.jsonl",
         ROOT / "data/scene_handwritten_4.jsonl", ROOT / "data/scene_hardening_eval.jsonl",
-        ROOT / "data/scene_second_hardening_eval.jsonl", ROOT / "data/scene_eval.jsonl")
+        ROOT / "data/scene_second_hardening_eval.jsonl", ROOT / "data/scene_guard_contrast_eval.jsonl",
+        ROOT / "data/scene_eval.jsonl")
 
 
 def main() -> None:

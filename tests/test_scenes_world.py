@@ -219,6 +219,20 @@ def test_the_second_hardening_round_is_seeded_disjoint_and_grounds_to_its_progra
     assert all(item["program"] is not None for item in by_category["elliptical_correction"])
 
 
+def test_the_guard_pairs_are_by_name_and_say_the_step_of_the_mover_or_of_the_guarded_reference():
+    from nesyctl.scenes.language import second_hardening
+
+    assert second_hardening.GUARD_CONTRAST not in second_hardening.SECOND_HARDENING_CATEGORIES
+    bank = second_hardening.generate(60, 3, "bank", categories=(second_hardening.GUARD_CONTRAST,))
+    evaluation = second_hardening.generate(30, 4, "eval", categories=(second_hardening.GUARD_CONTRAST,))
+    assert bank == second_hardening.generate(60, 3, "bank", categories=(second_hardening.GUARD_CONTRAST,))
+    assert_each_parse_grounds_to_its_program(bank + evaluation)
+    assert {item["kind"] for item in bank} == {"direct", "inverted"}
+    for item in bank + evaluation:  # one step, placed against the guarded object, which stays put
+        (step,) = item["program"]["steps"]
+        assert step["target"] in {o["id"] for o in item["scene"]["objects"]} and step["move"] != step["target"]
+
+
 def test_verbalized_programs_ground_back_to_the_same_program():
     rng = np.random.default_rng(9)
     for family in FAMILIES:
@@ -257,6 +271,8 @@ def test_the_scene_second_hardening_eval_file_is_exactly_reproducible():
 
     on_disk = read_jsonl("scene_second_hardening_eval.jsonl")
     assert on_disk == second_hardening.generate(200, seed=12, split="eval")  # the command in data/README.md
+    pairs = read_jsonl("scene_guard_contrast_eval.jsonl")
+    assert pairs == second_hardening.generate(120, seed=13, split="eval", categories=(second_hardening.GUARD_CONTRAST,))
 
 
 @pytest.mark.parametrize("name", ["scene_handwritten.jsonl", "scene_handwritten_2.jsonl", "scene_handwritten_3.jsonl",

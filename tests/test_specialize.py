@@ -140,6 +140,8 @@ def test_the_program_hardening_rounds_are_mixed_in_only_when_asked_for():
     assert len([e for e in mixed if e.category in SECOND_HARDENING_CATEGORIES]) == 8
     with_none = program_examples(30, seed=3, extra_none=6)  # and more of the generator's own `none` items
     assert sum(e.relation == "none" for e in with_none) == sum(e.relation == "none" for e in plain) + 6
+    with_pairs = program_examples(30, seed=3, guard_contrast=5)  # and the guard pairs, asked for by name
+    assert len([e for e in with_pairs if e.category == "guard_contrast"]) == 5 and len(with_pairs) == 35
     assert all(e.answer.endswith("\n") for e in mixed)
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 from nesyctl.errors import ConfigError
 
@@ -25,6 +25,7 @@ class SpecializeConfig:
     fourth_hardening_examples: int = 900  # and of their fourth (blue-subject goals, pick and place, dictations)
     second_hardening_examples: int = 0  # program task: of its second round (guarded goals, "make that the left" ...)
     none_examples: int = 0  # program task: extra items of the generator's `none` category (contradictions ...)
+    guard_contrast_examples: int = 0  # program task: a guarded reference, the step said of the mover or of it
     compound_examples: int = 0  # program task: extra sequences (2 shares), conjunctions, inverted, diagonal, referring
     steps: int = 960
     batch_size: int = 8
@@ -54,9 +55,7 @@ class SpecializeConfig:
         for name in ("examples", "steps", "batch_size", "rank", "threads"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
-        for name in ("hardening_examples", "extended_hardening_examples", "third_hardening_examples",
-                     "fourth_hardening_examples", "second_hardening_examples", "none_examples",
-                     "compound_examples"):
+        for name in (f.name for f in fields(self) if f.name.endswith("_examples")):  # the extra rounds' counts
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.learning_rate <= 0 or not 0 <= self.dropout < 1 or self.first_layer < 0:

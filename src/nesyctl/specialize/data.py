@@ -77,13 +77,15 @@ COMPOUND_SHARES = {"sequence": 2, "conjunction": 1, "inverted": 1, "pair_diagona
 
 
 def program_examples(n: int, seed: int, compound: int = 0, hardening: int = 0,
-                     second_hardening: int = 0, extra_none: int = 0) -> list[TrainingExample]:
+                     second_hardening: int = 0, extra_none: int = 0, guard_contrast: int = 0) -> list[TrainingExample]:
     """``n`` scene instructions of the bank split in the program prompt, answered by their description program,
     ``compound`` more split by :data:`COMPOUND_SHARES` (category k of them drawn with seed + 1 + k),
     ``hardening`` of the program hardening round (:mod:`nesyctl.scenes.language.hardening`, drawn with the next
     seed), ``second_hardening`` of its second round (:mod:`nesyctl.scenes.language.second_hardening`, the seed
     after) and ``extra_none`` more of the generator's ``none`` category (the seed after that: contradictions and
-    unsupported requests, against a correction round read as "the last clause counts"), shuffled together."""
+    unsupported requests, against a correction round read as "the last clause counts") and ``guard_contrast`` of
+    the second round's guard pairs (the seed after that; "move the star under it" against "move the star so the
+    cube ends up under it"), shuffled together."""
     from nesyctl.scenes.language import hardening as scene_hardening
     from nesyctl.scenes.language import second_hardening as scene_second_hardening
     from nesyctl.scenes.language.bank import load_scene_normalizer
@@ -106,7 +108,10 @@ def program_examples(n: int, seed: int, compound: int = 0, hardening: int = 0,
         items += scene_second_hardening.generate(second_hardening, round_seed + 1, split=BANK_SPLIT)
     if extra_none:
         items += generate_scene(extra_none, round_seed + 2, split=BANK_SPLIT, categories=("none",))
-    if compound or hardening or second_hardening or extra_none:
+    if guard_contrast:
+        items += scene_second_hardening.generate(guard_contrast, round_seed + 3, split=BANK_SPLIT,
+                                                 categories=(scene_second_hardening.GUARD_CONTRAST,))
+    if compound or hardening or second_hardening or extra_none or guard_contrast:
         random.Random(seed).shuffle(items)
     return [TrainingExample(program_prompt(normalizer(item["instruction"])), f" {item['parse']}\n",
                             item["parse"].split()[4] if item["parse"] != "none" else "none", item["category"])

@@ -163,7 +163,8 @@ def train_adapter(base_gguf: str | Path, out: str | Path, config: SpecializeConf
 def _examples(config: SpecializeConfig) -> list[TrainingExample]:
     if config.task == "program":
         return program_examples(config.examples, config.seed, config.compound_examples, config.hardening_examples,
-                                config.second_hardening_examples, config.none_examples)
+                                config.second_hardening_examples, config.none_examples,
+                                config.guard_contrast_examples)
     return training_examples(config.examples, config.seed, config.hardening_examples,
                              config.extended_hardening_examples, config.third_hardening_examples,
                              config.fourth_hardening_examples)

@@ -13,6 +13,11 @@ category                 example                                                
 ``comparative_pick``     "Move the higher of the two stars below the moon"          an extreme pick (``top``)
 ``goal_question``        "Should the moon go below the cube?"                       ``none``
 =======================  =========================================================  ==========================
+
+``guard_contrast`` is asked for by name only (:data:`GUARD_CONTRAST`): one guard on the reference, then the
+relation said of the mover ("Leave the cube alone and move the star under it": the star goes below) or of the
+guarded reference ("... move the star so the cube ends up under it": the star goes above), half and half, so the
+guard alone never decides which way the step goes.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from nesyctl.scenes.program import IN_REGION, Step, target_kind
 from nesyctl.scenes.scene import Scene
 
 SECOND_HARDENING_CATEGORIES = ("guarded_direct", "elliptical_correction", "comparative_pick", "goal_question")
+GUARD_CONTRAST = "guard_contrast"
 
 # the guarded object is the step's reference ({ref}; the clause then names it "it") or a bystander ({other})
 GUARD_REFERENCE = _pool(
@@ -39,6 +45,12 @@ GUARD_BYSTANDER = _pool(
     "Without moving {other}, {clause}|{Other} stays where it is; {clause}|Keep {other} still and {clause}|"
     "{Clause} and leave {other} where it is|Don't move {other}. {Clause}|{Clause}; {other} stays put",
     "{Other} is fine as it is. {Clause}|{Clause}, keeping {other} untouched")
+# the relation said of the guarded reference ({ref}), "it" being the mover: the mover goes the inverse way
+REFERENCE_GOALS = _pool(
+    "move {obj} so that {ref} ends up {where}|move {obj} until {ref} is {where}|put {obj} where {ref} will be "
+    "{where}|place {obj} so {ref} sits {where}|shift {obj} so that {ref} lands {where}|bring {obj} over so {ref} is "
+    "{where}|set {obj} down so that {ref} ends up {where}|move {obj} such that {ref} is {where}",
+    "get {obj} placed so {ref} winds up {where}|slide {obj} so that {ref} finishes {where}")
 ELLIPSES = _pool(
     ". Actually, make that {short}|, no, make it {short}|. Sorry, {short}|, wait, {short} instead|"
     ". I mean {short}|. Correction: {short}|... er, {short}|. Make that {short} instead|, or rather {short}|"
@@ -95,6 +107,25 @@ def guarded_direct(draw: Draw) -> tuple[g.BuiltItem, Scene]:
         clause, parsed = g.step_clause(draw, scene, step, g.PLAIN_FORMS)
         text = _fill(draw.pick(GUARD_BYSTANDER), other=other_text, clause=clause.rstrip(".?"))
     return g.BuiltItem(text, ParsedProgram((parsed,)), task.program), scene
+
+
+def guard_contrast(draw: Draw) -> tuple[g.BuiltItem, Scene]:
+    """A guard on the reference, then the step said of the mover or (inverted) of the reference."""
+    task = g.draw_task(draw, "pair", g.CARDINAL if draw.chance(0.7) else None)  # mostly the four sides
+    scene, step = task.scene, task.program.steps[0]
+    ref_text, target = refer(draw, scene, scene.index(step.target), tuple(g.PLAIN_FORMS), g.PLAIN_FORMS)
+    inverted = draw.chance(0.5)
+    if not inverted:
+        clause, parsed = g.step_clause(draw, scene, step, g.PLAIN_FORMS, target_words=("it", target))
+    else:
+        obj_text, mover = refer(draw, scene, scene.index(step.move), tuple(g.PLAIN_FORMS), g.PLAIN_FORMS)
+        shape = scene.objects[scene.index(step.target)].shape
+        ref_again = f"the {noun(draw, shape)}" if draw.chance(0.5) else ref_text
+        where = draw.pick(vocab.RELATION_PHRASES[vocab.INVERSE[step.relation]]).format(ref="it", refs="its")
+        clause = draw.pick(REFERENCE_GOALS).format(obj=obj_text, ref=ref_again, where=where)
+        parsed = ParsedStep(mover, step.relation, target)
+    text = _fill(draw.pick(GUARD_REFERENCE), ref=ref_text, clause=clause.rstrip(".?"))
+    return g.BuiltItem(text, ParsedProgram((parsed,)), task.program, "inverted" if inverted else "direct"), scene
 
 
 def elliptical_correction(draw: Draw) -> tuple[g.BuiltItem, Scene]:
@@ -166,7 +197,7 @@ def goal_question(draw: Draw) -> tuple[g.BuiltItem, Scene]:
 
 
 BUILDERS = {"guarded_direct": guarded_direct, "elliptical_correction": elliptical_correction,
-            "comparative_pick": comparative_pick, "goal_question": goal_question}
+            "comparative_pick": comparative_pick, "goal_question": goal_question, GUARD_CONTRAST: guard_contrast}
 
 
 def generate(n: int, seed: int, split: str = "bank", categories: tuple[str, ...] | None = None) -> list[dict]:
@@ -174,4 +205,4 @@ def generate(n: int, seed: int, split: str = "bank", categories: tuple[str, ...]
     return g.generate(n, seed, split, categories or SECOND_HARDENING_CATEGORIES, builders=BUILDERS)
 
 
-__all__ = ["BUILDERS", "SECOND_HARDENING_CATEGORIES", "generate"]
+__all__ = ["BUILDERS", "GUARD_CONTRAST", "SECOND_HARDENING_CATEGORIES", "generate"]
