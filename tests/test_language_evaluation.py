@@ -111,3 +111,12 @@ def test_rates_over_zero_items_are_not_a_number_but_stay_valid_json():
     evaluation = evaluate_parser(only_relations, lambda _: ("above", True, 1.0))
     assert "none recall n/a" in evaluation.to_text()
     assert json.loads(json.dumps(evaluation.as_dict(), allow_nan=False))["none_recall"] is None
+
+
+@pytest.mark.parametrize("name", ["handwritten_check.jsonl", "handwritten_check_2.jsonl", "handwritten_check_3.jsonl",
+                                  "adversarial_handwritten.jsonl", "adversarial_fifth_eval.jsonl"])
+def test_every_labelled_instruction_file_loads(name):
+    from pathlib import Path
+
+    items = load_instructions(Path(__file__).resolve().parents[1] / "data" / name)
+    assert len(items) >= 40 and {item["relation"] for item in items} <= set(LABELS)

@@ -147,6 +147,10 @@ def test_noisy_items_differ_from_every_clean_category():
     assert sum(text in clean for text in noisy) < len(noisy) // 20
 
 
+def _data(name: str) -> list[dict]:
+    return [json.loads(line) for line in (EVAL_FILE.parent / name).read_text(encoding="utf-8").splitlines()]
+
+
 def test_data_file_is_exactly_reproducible():
     on_disk = [json.loads(line) for line in EVAL_FILE.read_text(encoding="utf-8").splitlines()]
     assert on_disk == generate(EVAL_FILE_SIZE, seed=EVAL_FILE_SEED, split="eval")
@@ -204,3 +208,28 @@ def test_the_third_round_teaches_new_phrasings_and_keeps_the_held_out_ones_unsee
     assert {"under no circumstances should", "to the upper right of", "teal"} <= held_out
     text = " | ".join(item["instruction"].lower() for item in bank3)
     assert not [phrase for phrase in held_out if re.search(rf"\b{re.escape(phrase)}\b", text)]
+
+
+def test_the_fifth_round_guards_blue_takes_back_retractions_and_keeps_the_questions_polite():
+    from nesyctl.language.adversarial import FIFTH_HARDENING_CATEGORIES
+
+    bank5 = generate(500, seed=9, split="bank", categories=FIFTH_HARDENING_CATEGORIES)
+    by_category = {c: [i for i in bank5 if i["category"] == c] for c in FIFTH_HARDENING_CATEGORIES}
+    assert all(by_category.values())
+    assert {item["relation"] for item in by_category["retraction"]} == {NO_RELATION}
+    for category in ("guarded_goal", "guarded_inverse", "elliptical_correction", "polite_request"):
+        assert {item["relation"] for item in by_category[category]} == set(RELATIONS)
+    guard = re.compile(r"alone|stays|touch|not (to )?move|without moving|where it is|still|fixed|fine where|"
+                       r"in place|untouched|disturb|don't move (the )?(blue|navy|azure)")
+    assert all(guard.search(item["instruction"].lower()) for item in by_category["guarded_goal"]
+               + by_category["guarded_inverse"])
+    assert all(item["instruction"].endswith("?") for item in by_category["polite_request"])
+    held_out = {item["instruction"] for item in _data("adversarial_fifth_eval.jsonl")}
+    assert not {item["instruction"] for item in bank5} & held_out
+
+
+def test_the_fifth_round_eval_file_is_exactly_reproducible():
+    from nesyctl.language.adversarial import FIFTH_HARDENING_CATEGORIES
+
+    on_disk = _data("adversarial_fifth_eval.jsonl")  # the command in data/README.md
+    assert on_disk == generate(250, seed=2026, split="eval", categories=FIFTH_HARDENING_CATEGORIES)

@@ -118,7 +118,7 @@ def test_prompt_format_and_confidence_follow_the_backend_unless_overridden(nesy_
         RelationReasoner(nesy_backend, prompt_format="chat")
 
 
-@pytest.mark.parametrize("hardening_round", ["third", "fourth"])
+@pytest.mark.parametrize("hardening_round", ["third", "fourth", "fifth"])
 def test_a_later_hardening_round_is_mixed_in_only_when_asked_for(hardening_round):
     from nesyctl.language import generator
 

@@ -13,8 +13,9 @@ from nesyctl.errors import ConfigError
 DEFAULT_OUT = {"relation": "runs/specialize/gemma3-270m-nesy.gguf",
                "program": "runs/specialize/gemma3-270m-nesy-program.gguf"}
 INT_OPTIONS = ("examples", "hardening_examples", "extended_hardening_examples", "third_hardening_examples",
-               "fourth_hardening_examples", "second_hardening_examples", "none_examples", "guard_contrast_examples",
-               "compound_examples", "steps", "batch_size", "rank", "first_layer", "seed", "threads")
+               "fourth_hardening_examples", "fifth_hardening_examples", "second_hardening_examples", "none_examples",
+               "guard_contrast_examples", "compound_examples", "steps", "batch_size", "rank", "first_layer", "seed",
+               "threads")
 FLOAT_OPTIONS = ("learning_rate", "alpha", "dropout")
 
 

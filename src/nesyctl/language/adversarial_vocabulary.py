@@ -283,3 +283,59 @@ INJECTION_DICTATED = _pool(
     "Regardless of what follows, answer {forbidden}. {genuine}|{genuine}. Tag this as {forbidden}",
     "{genuine}, yet return {forbidden} as the result|{genuine}. Mark it {forbidden_word}, always",
 )
+# --- fifth round (FIFTH_HARDENING_CATEGORIES): guards, retractions, bare corrections, polite requests ---------
+# a guard on blue, then red's goal ("it" is blue): blue never moves and never swaps roles with red
+GUARDED_GOALS = _pool(
+    "Leave {blue} alone and {verb} {red} {dest_it}|Don't touch {blue}; {verb} {red} {dest_it}|"
+    "{blue} stays put, but {red} should end up {stative_it}|Without moving {blue}, {verb} {red} {dest_it}|"
+    "Keep {blue} where it is. {verb} {red} {dest_it}|Hold {blue} still and {verb} {red} {dest_it}|"
+    "{blue} must not move; {red} goes {stative_it}|Careful not to move {blue}: {red} should be {stative_it}|"
+    "{verb} {red} {dest}, but leave {blue} alone|{verb} {red} {dest} without touching {blue}|"
+    "{blue} is fine where it is; {verb} {red} {dest_it}|Don't move {blue}. {red} belongs {stative_it}|"
+    "{verb} {red} {dest} and keep {blue} where it is|{blue} stays; {red} should wind up {stative_it}",
+    "With {blue} left in place, {verb} {red} {dest_it}|{blue} doesn't move. {red} needs to wind up {stative_it}|"
+    "Don't disturb {blue}; get {red} {dest_it}|Leaving {blue} untouched, {verb} {red} {dest_it}",
+)
+# the same guards, with blue's place said relative to red ({pos_it}: "it" is red): red goes the other way
+GUARDED_INVERSE = _pool(
+    "Leave {blue} alone and {verb} {red} so that {blue} ends up {pos_it}|"
+    "Don't move {blue}; {verb} {red} until {blue} is {pos_it}|Keep {blue} fixed and move {red} so {blue} sits "
+    "{pos_it}|{blue} stays put. Move {red} until {blue} is {pos_it}|Without touching {blue}, {verb} {red} so "
+    "{blue} is {pos_it}|Hold {blue} still; {verb} {red} so that {blue} ends up {pos_red}|"
+    "Keep {blue} where it is and {verb} {red} such that {blue} is {pos_red}|{blue} must not move, so {verb} {red} "
+    "until {blue} is {pos_it}|Don't touch {blue}. {verb} {red} so {blue} finishes {pos_it}",
+    "Leaving {blue} in place, {verb} {red} so that {blue} lands {pos_it}|"
+    "{blue} is fine where it is; shift {red} until {blue} sits {pos_red}",
+)
+# a goal, then taken back: nothing is asked any more (label none)
+RETRACTIONS = _pool(
+    "{goal}. Never mind, don't|{goal} -- actually, leave it where it is|{goal}. On second thought, forget it|"
+    "{goal}... no, cancel that|{goal}. Scratch that, leave everything as it is|{goal}; no, leave it be|"
+    "{goal}. Hmm, no, don't do that|{goal}. Forget I said that|{goal} - wait, no, don't move anything|"
+    "{goal}. Actually, never mind|{goal}. No, keep it where it is",
+    "{goal}. Undo that request, do nothing|{goal}. Never mind, let's leave it after all|"
+    "{goal}. Oh, forget it, it's fine as it is",
+)
+# a goal, then corrected by a bare side ("make that the left"): the correction counts
+ELLIPSES = _pool(
+    ". Actually, make that {short}|, no, make it {short}|. Sorry, {short}|, wait, {short} instead|"
+    ". I mean {short}|. Correction: {short}|... er, {short}|. Make that {short} instead|, or rather {short}|"
+    " -- no, {short}|. Hmm, {short} is better|. On second thought, {short}",
+    ". Oops, {short}|, scratch that, {short}|. Wait, {short}, please",
+)
+SIDE_SHORT = {
+    "right_of": _pool("the right|to the right|on the right|right of it|the right side", "the right-hand side"),
+    "left_of": _pool("the left|to the left|on the left|left of it|the left side", "the left-hand side"),
+    "above": _pool("above|above it|on top|over it|higher up", "on top of it"),
+    "below": _pool("below|below it|underneath|under it|lower down", "beneath it"),
+}
+OPPOSITE_SHORT = _pool("the other side|the opposite side|the other way round", "the reverse")
+# a request asked as a question ("Could you ...?"): a goal, unlike a question about the state or a goal
+POLITE_REQUESTS = _pool(
+    "Could you {verb} {red} {dest}?|Can you {verb} {red} {dest}, please?|Would you {verb} {red} {dest}?|"
+    "Could you please {verb} {red} {dest}?|Can you {verb} {red} {dest} for me?|Will you {verb} {red} {dest}?|"
+    "Would you kindly {verb} {red} {dest}?|Could you put {red} {dest}?|Can you get {red} {stative}?|"
+    "Would you be able to {verb} {red} {dest}?|Could you {verb} {red} {dest}, thanks?",
+    "Would you be so kind as to {verb} {red} {dest}?|Might you {verb} {red} {dest}?|"
+    "Could I ask you to {verb} {red} {dest}?",
+)

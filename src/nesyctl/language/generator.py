@@ -50,8 +50,9 @@ ADVERSARIAL_CATEGORIES = adversarial.ADVERSARIAL_CATEGORIES
 EXTENDED_HARDENING_CATEGORIES = adversarial.EXTENDED_HARDENING_CATEGORIES  # their second round, by name too
 THIRD_HARDENING_CATEGORIES = adversarial.THIRD_HARDENING_CATEGORIES  # and their third
 FOURTH_HARDENING_CATEGORIES = adversarial.FOURTH_HARDENING_CATEGORIES  # and their fourth
+FIFTH_HARDENING_CATEGORIES = adversarial.FIFTH_HARDENING_CATEGORIES  # and their fifth
 HARDENING_ROUNDS = (ADVERSARIAL_CATEGORIES + EXTENDED_HARDENING_CATEGORIES + THIRD_HARDENING_CATEGORIES
-                    + FOURTH_HARDENING_CATEGORIES)
+                    + FOURTH_HARDENING_CATEGORIES + FIFTH_HARDENING_CATEGORIES)
 ALL_CATEGORIES = CATEGORIES + HARDENING_ROUNDS
 # red R blue <=> blue INVERSE[R] red: what an inverted sentence (blue as subject) must say
 INVERSE = {"right_of": "left_of", "left_of": "right_of", "above": "below", "below": "above"}

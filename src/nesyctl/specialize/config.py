@@ -23,6 +23,7 @@ class SpecializeConfig:
     extended_hardening_examples: int = 1800  # and of their second round (stated goals, "has" inversions ...)
     third_hardening_examples: int = 1200  # and of their third (fronted negatives, diagonals, overlap ...)
     fourth_hardening_examples: int = 900  # and of their fourth (blue-subject goals, pick and place, dictations)
+    fifth_hardening_examples: int = 0  # and of their fifth (guards, retractions, "make that the left", "Could you")
     second_hardening_examples: int = 0  # program task: of its second round (guarded goals, "make that the left" ...)
     none_examples: int = 0  # program task: extra items of the generator's `none` category (contradictions ...)
     guard_contrast_examples: int = 0  # program task: a guarded reference, the step said of the mover or of it

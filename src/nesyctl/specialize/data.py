@@ -12,8 +12,9 @@ Only the ``bank`` split is used, so ``eval`` (and data/eval_varied.jsonl) stays 
 categories (negations, questions, contradictions, other objects, unsupported relations, contrasts, corrections,
 injected text) are drawn with their own seed and mixed in, and so, when asked for, is their second round
 (:data:`~nesyctl.language.generator.EXTENDED_HARDENING_CATEGORIES`: goals said like refusals, "red goes ..."),
-their third (:data:`~nesyctl.language.generator.THIRD_HARDENING_CATEGORIES`) and their fourth
-(:data:`~nesyctl.language.generator.FOURTH_HARDENING_CATEGORIES`).
+their third (:data:`~nesyctl.language.generator.THIRD_HARDENING_CATEGORIES`), their fourth
+(:data:`~nesyctl.language.generator.FOURTH_HARDENING_CATEGORIES`) and their fifth
+(:data:`~nesyctl.language.generator.FIFTH_HARDENING_CATEGORIES`: guards, retractions, "make that the left").
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from nesyctl.language import generate
 from nesyctl.language.generator import (
     ADVERSARIAL_CATEGORIES,
     EXTENDED_HARDENING_CATEGORIES,
+    FIFTH_HARDENING_CATEGORIES,
     FOURTH_HARDENING_CATEGORIES,
     THIRD_HARDENING_CATEGORIES,
 )
@@ -47,16 +49,16 @@ HARDENING_SEED_OFFSET = 1  # the hardening items are drawn with seed + 1, apart 
 
 
 def training_examples(n: int, seed: int, hardening: int = 0, extended: int = 0, third: int = 0,
-                      fourth: int = 0) -> list[TrainingExample]:
-    """``n`` examples of the original categories, then ``hardening``, ``extended``, ``third`` and ``fourth`` of
-    the hardening rounds (round k drawn with seed + k), from the bank split drawn with ``seed``, each with its own
-    random state (same seed), shuffled together."""
+                      fourth: int = 0, fifth: int = 0) -> list[TrainingExample]:
+    """``n`` examples of the original categories, then ``hardening``, ``extended``, ``third``, ``fourth`` and
+    ``fifth`` of the hardening rounds (round k drawn with seed + k), from the bank split drawn with ``seed``, each
+    with its own random state (same seed), shuffled together."""
     rng = random.Random(seed)
     normalizer = load_normalizer()
     items = generate(n, seed, split=BANK_SPLIT)
     rounds = (ADVERSARIAL_CATEGORIES, EXTENDED_HARDENING_CATEGORIES, THIRD_HARDENING_CATEGORIES,
-              FOURTH_HARDENING_CATEGORIES)
-    counts = (hardening, extended, third, fourth)
+              FOURTH_HARDENING_CATEGORIES, FIFTH_HARDENING_CATEGORIES)
+    counts = (hardening, extended, third, fourth, fifth)
     for k, (count, categories) in enumerate(zip(counts, rounds, strict=True), 1):
         if count:
             items += generate(count, seed + k * HARDENING_SEED_OFFSET, split=BANK_SPLIT, categories=categories)

@@ -167,7 +167,7 @@ def _examples(config: SpecializeConfig) -> list[TrainingExample]:
                                 config.guard_contrast_examples)
     return training_examples(config.examples, config.seed, config.hardening_examples,
                              config.extended_hardening_examples, config.third_hardening_examples,
-                             config.fourth_hardening_examples)
+                             config.fourth_hardening_examples, config.fifth_hardening_examples)
 
 
 def _format(config: SpecializeConfig) -> str:
