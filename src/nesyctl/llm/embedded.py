@@ -49,7 +49,7 @@ GEMMA3_270M_NESY = EmbeddedModel(
 EMBEDDED_MODELS = {model.name: model for model in (GEMMA3_270M_NESY, SMOLLM2, GEMMA3_270M)}
 DEFAULT_MODEL = GEMMA3_270M_NESY.name  # the embedded default: Gemma 3 270M with nesyctl's relation adapter (README)
 ADAPTER_DIR = Path(__file__).parent / "adapters"
-ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "1cfe266ab8c9dc9c8f2077d372874e9560b807d4715fdf833f1978a4221c1139",
+ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "8f5f23f22c63d6e31fa8ac92d37cc4d884a5a44dd868e25b83e4e29300692fb9",
                   "gemma3-270m-nesy-program.gguf": "c42a2e3dae8025d0f7615a351cb7d4b2156d0fde3205db206b5c034a067f50e6"}
 
 SMOLLM2_FILE = "SmolLM2-135M-Instruct.Q4_1.gguf"
