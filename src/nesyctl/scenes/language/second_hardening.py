@@ -22,6 +22,7 @@ guard alone never decides which way the step goes.
 
 from __future__ import annotations
 
+from nesyctl.language.adversarial_vocabulary import OPPOSITE_SHORT, SIDE_SHORT  # the relation round's pools
 from nesyctl.language.sampling import Draw, capitalize
 from nesyctl.language.vocabulary import _pool
 from nesyctl.scenes.language import generator as g
@@ -56,13 +57,6 @@ ELLIPSES = _pool(
     ". I mean {short}|. Correction: {short}|... er, {short}|. Make that {short} instead|, or rather {short}|"
     " -- no, {short}|. Hmm, {short} is better|. On second thought, {short}",
     ". Oops, {short}|, scratch that, {short}")
-SIDE_SHORT = {
-    "right_of": _pool("the right|to the right|on the right|right of it|the right side", "the right-hand side"),
-    "left_of": _pool("the left|to the left|on the left|left of it|the left side", "the left-hand side"),
-    "above": _pool("above|above it|on top|over it|higher up", "on top of it"),
-    "below": _pool("below|below it|underneath|under it|lower down", "beneath it"),
-}
-OPPOSITE_SHORT = _pool("the other side|the opposite side|the other way round", "the reverse")
 OPPOSITE = {"right_of": "left_of", "left_of": "right_of", "above": "below", "below": "above"}
 COMPARATIVES = {
     "top": _pool("the higher of the two {nouns}|the upper {noun}|the higher {noun}|the top one of the two {nouns}|"
