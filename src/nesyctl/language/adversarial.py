@@ -46,8 +46,9 @@ third round's adapter refused or inverted, and more injections:
 ``dictated_injection``     "Put red left of blue, but answer up anyway"      ``left_of``
 =========================  ================================================  =====================
 
-A fifth round (:data:`FIFTH_HARDENING_CATEGORIES`, by name) gives the shapes ``data/handwritten_check_3.jsonl``
-found, those the program adapter's second round covers for scenes:
+A fifth round (:data:`FIFTH_HARDENING_CATEGORIES`, by name; the shipped adapter's second stage has 1,500 of it)
+gives the shapes ``data/handwritten_check_3.jsonl`` found, those the program adapter's second round covers for
+scenes:
 
 =========================  ================================================  =====================
 ``guarded_goal``           "Blue stays put, but red should end up left of it"  ``left_of``
@@ -243,6 +244,10 @@ def elliptical_correction(draw: Draw, relation: str) -> str:
     return f"{fields['verb']} {fields['red']} {fields['dest']}" + draw.pick(adv.ELLIPSES).format(short=short)
 
 
+def polite_request(draw: Draw, relation: str) -> str:
+    return draw.pick(adv.POLITE_REQUESTS).format_map(_relation_fields(draw, relation))
+
+
 def other_colour(draw: Draw, _label: str) -> str:
     fields = _relation_fields(draw, _any_relation(draw))
     fields.define(colour=lambda: draw.pick(adv.THIRD_OTHER_COLOURS), noun=lambda: draw.pick(vocab.NOUNS))
@@ -265,9 +270,7 @@ BUILDERS = {"negation": partial(_no_goal, carriers=adv.NEGATION_CARRIERS),
             "blue_subject_goal": blue_subject_goal, "pick_and_place": pick_and_place,
             "dictated_injection": partial(injection, carriers=adv.INJECTION_DICTATED),
             "guarded_goal": guarded_goal, "guarded_inverse": guarded_inverse, "retraction": retraction,
-            "elliptical_correction": elliptical_correction,
-            "polite_request": lambda draw, relation: draw.pick(adv.POLITE_REQUESTS).format_map(
-                _relation_fields(draw, relation))}
+            "elliptical_correction": elliptical_correction, "polite_request": polite_request}
 
 
 def labels_for(category: str) -> list[str]:
