@@ -194,13 +194,13 @@ def inverted_reference(draw: Draw, carriers: vocab.Pool = vocab.INVERTED_CARRIER
     fields = {"ref_obj": ref_text, "obj": obj_text,
               "inverse": draw.pick(phrases).format(ref=obj_text, refs=_possessive(obj_text)),
               "inverse_it": draw.pick(phrases).format(ref="it", refs="its"),
-              "obj_short": _short(draw, scene, step.move, obj_text),
-              "ref_short": _short(draw, scene, step.target, ref_text)}
+              "obj_short": second_mention(draw, scene, step.move, obj_text),
+              "ref_short": second_mention(draw, scene, step.target, ref_text)}
     text = draw.pick(carriers).format(**fields)
     return BuiltItem(text, ParsedProgram((ParsedStep(mover, step.relation, target),)), task.program), scene
 
 
-def _short(draw: Draw, scene: Scene, object_id: str, words: str) -> str:
+def second_mention(draw: Draw, scene: Scene, object_id: str, words: str) -> str:
     """A second mention of an object already named: its shape noun ("the pentagon") or the same words."""
     return f"the {noun(draw, scene.objects[scene.index(object_id)].shape)}" if draw.chance(0.5) else words
 

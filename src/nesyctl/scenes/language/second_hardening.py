@@ -113,8 +113,7 @@ def guard_contrast(draw: Draw) -> tuple[g.BuiltItem, Scene]:
         clause, parsed = g.step_clause(draw, scene, step, g.PLAIN_FORMS, target_words=("it", target))
     else:
         obj_text, mover = refer(draw, scene, scene.index(step.move), tuple(g.PLAIN_FORMS), g.PLAIN_FORMS)
-        shape = scene.objects[scene.index(step.target)].shape
-        ref_again = f"the {noun(draw, shape)}" if draw.chance(0.5) else ref_text
+        ref_again = g.second_mention(draw, scene, step.target, ref_text)
         where = draw.pick(vocab.RELATION_PHRASES[vocab.INVERSE[step.relation]]).format(ref="it", refs="its")
         clause = draw.pick(REFERENCE_GOALS).format(obj=obj_text, ref=ref_again, where=where)
         parsed = ParsedStep(mover, step.relation, target)
