@@ -58,6 +58,21 @@ def test_the_camera_finds_every_object_within_a_few_millimetres():
         environment.close()
 
 
+def test_the_camera_keeps_track_of_what_the_hand_carries_and_lets_go():
+    # Sequences from pixels: each mover is hidden under the hand while carried and just after it is let go;
+    # its estimate follows the hand only while the fingers hold it and no opening was commanded (before that
+    # rule, seeds 0 and 2 ended in a drop and a missed grasp, 15 and 30 mm off).
+    environment = ArmPixelsObservation(gym.make(ARM_ENV_ID))
+    try:
+        for seed in (0, 2):
+            record = run_arm_episode(environment, ArmDLPolicy(load_arm_controller()), seed=seed,
+                                     options={"family": "sequence"})
+            assert record.success, (seed, record.failure, record.reading_error_mm)
+            assert record.reading_error_mm < 3.0, (seed, record.reading_error_mm)  # mm; measured 1.4-2.0
+    finally:
+        environment.close()
+
+
 def test_llm_dl_reads_a_stacking_instruction_with_the_arm_program(env):
     from nesyctl.llm import get_task_backend
     from nesyctl.scenes.reasoner import ProgramReasoner

@@ -8,8 +8,8 @@ other worlds' sensor wrappers do). The gripper's own state is proprioception and
 What the camera cannot see well is estimated, the way a robot keeps track of what it holds: the view of
 anything within ``OCCLUSION_RADIUS_M`` of the grip site (horizontally) is not trusted (the hand hides part of
 it, and what shows between the fingers lies lower than its top); an object the fingers hold (its last
-estimate in the hand, the fingers closed to an object's width) moves with the grip site; any other object not
-seen keeps its last estimate. At reset the arm is clear of the view, so every object is seen.
+estimate in the hand, the fingers closed to an object's width, and the last command not opening them) moves
+with the grip site; any other object not seen keeps its last estimate. At reset the arm is clear of the view, so every object is seen.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 from nesyctl.arm import constants as c
-from nesyctl.arm.expert import HELD_OPENING_M
+from nesyctl.arm.expert import HELD_OPENING_M, RELEASE
 from nesyctl.arm.perception import TablePerception
 from nesyctl.wrappers.base import copy_observation, with_true_state
 
@@ -37,17 +37,19 @@ class ArmPixelsObservation(gym.Wrapper):
         self.perception: TablePerception | None = None
         self._estimate = np.zeros((0, 3))
         self._hand: np.ndarray | None = None
+        self._grip = 0.0  # the last gripper command (positive: opening; the policy's own, so known exactly)
         self.unseen_steps = 0  # steps on which some object was estimated rather than seen
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         observation, info = self.env.reset(seed=seed, options=options)
         self.perception = TablePerception(info["objects"], self.size)
         self._estimate = np.full((len(info["objects"]), 3), np.nan)
-        self._hand, self.unseen_steps = None, 0
+        self._hand, self._grip, self.unseen_steps = None, 0.0, 0
         return self._observe(observation), with_true_state(info, observation)
 
     def step(self, action):
         observation, reward, terminated, truncated, info = self.env.step(action)
+        self._grip = float(np.asarray(action, dtype=np.float64).reshape(-1)[3])
         return self._observe(observation), reward, terminated, truncated, with_true_state(info, observation)
 
     def _observe(self, observation: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -58,7 +60,7 @@ class ArmPixelsObservation(gym.Wrapper):
         gripper = np.asarray(observation["gripper"], dtype=np.float64)
         hand = gripper[:3]
         held = np.zeros(len(seen), dtype=bool)
-        if self._hand is not None and gripper[3] < HELD_OPENING_M:
+        if self._hand is not None and gripper[3] < HELD_OPENING_M and self._grip < RELEASE / 2:
             near = np.linalg.norm(self._estimate - self._hand, axis=1) < c.HAND_RADIUS_M
             held = near & np.isfinite(self._estimate[:, 0])
             self._estimate[held] += hand - self._hand  # carried along with the hand
