@@ -159,3 +159,24 @@ def test_the_scene_world_suggests_an_instruction_and_runs_it(browser, demo_serve
         timeout=EPISODE_TIMEOUT_MS)
     assert status.text_content().startswith("success in"), status.text_content()
     assert page.locator("#positions tbody tr").count() == len(preview["objects"])
+
+
+def test_the_arm_world_plays_its_camera_frames(browser, demo_server):
+    seed = 11  # a pair task the arm carries out in 29 steps
+    page, _ = open_page(browser, demo_server, seed)
+    page.get_by_label("World").select_option("arm")  # the same seed's table, from the arm's camera
+    page.locator("#positions tr[data-object='red']").wait_for(state="detached")
+    page.locator("#positions tr[data-object='green_moon']").wait_for()
+    preview = get_json(demo_server, f"/api/start?seed={seed}&world=arm")
+    assert page.get_by_label("Instruction").input_value() == preview["instruction"]
+    assert page.locator("#frame").get_attribute("src") == preview["frame"]
+    page.get_by_role("button", name="Run").click()
+    status = page.get_by_role("status")
+    status.filter(has_text=re.compile(r"^(success in|not reached in|nothing moved)")).wait_for(
+        timeout=EPISODE_TIMEOUT_MS)
+    assert status.text_content().startswith("success in 29 steps"), status.text_content()
+    frame = page.locator("#frame").get_attribute("src")
+    assert frame.startswith("data:image/png;base64,") and frame != preview["frame"]  # the last step's frame
+    assert "step 29; program steps done 1/1" in page.locator("#frame-caption").text_content()
+    assert page.locator("#decisions tbody tr").count() == 30  # the program read, then one row per step
+    assert page.locator("#positions tbody tr").count() == len(preview["objects"])

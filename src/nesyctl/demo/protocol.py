@@ -5,7 +5,8 @@ A request to ``POST /api/episodes`` is a JSON object::
     {"instruction": "put the red marker under the blue one", "method": "llm+dl",
      "model": "gemma3-270m-nesy", "seed": 7}
 
-``seed`` picks the start state exactly as ``env.reset(seed=seed)`` draws it (``GET /api/start?seed=7`` shows
+``world`` (optional) is ``relation`` (the paper's two markers, the default), ``scene`` or ``arm``. ``seed`` picks
+the start state exactly as ``env.reset(seed=seed)`` draws it (``GET /api/start?seed=7`` shows
 it first); ``model`` must be one the server lists (``GET /api/config``), so a page can never name a file or a
 server address. Anything else (unknown field or method, wrong type, an instruction longer than
 ``MAX_INSTRUCTION_CHARS``, a body over ``MAX_BODY_BYTES``, malformed JSON) is refused with a 4xx status and
@@ -23,6 +24,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 MAX_INSTRUCTION_CHARS = 300  # the generator's longest instruction is under 150 characters
 MAX_BODY_BYTES = 16 * 1024  # a request is a few hundred bytes; the rest of a larger body is read and dropped
 MAX_SEED = 2**31 - 1
+WORLDS = ("relation", "scene", "arm")
+WORLD_CHOICES = "relation (two markers), scene or arm"
 METHOD_LABELS = {"llm+dl": "LLM+DL", "llm": "LLM-only", "dl": "DL-only"}  # the page's method picker
 EXAMPLE = '{"instruction": "put the red marker under the blue one", "method": "llm+dl", "seed": 0}'
 
@@ -42,7 +45,7 @@ class EpisodeRequest(BaseModel):
 
     instruction: str = Field(min_length=1, max_length=MAX_INSTRUCTION_CHARS)
     method: Literal["llm+dl", "llm", "dl"] = "llm+dl"
-    world: Literal["relation", "scene"] = "relation"  # the paper's two markers, or a scene of 2-8 objects
+    world: Literal["relation", "scene", "arm"] = "relation"  # two markers, a scene of 2-8 objects, or the arm
     model: str | None = Field(default=None, max_length=200)
     seed: int = Field(default=0, ge=0, le=MAX_SEED)
 
@@ -81,7 +84,7 @@ def describe(error: dict[str, Any]) -> str:
     if field == "method":
         return f"unknown method {_short(given)}; choose one of {', '.join(METHOD_LABELS)}"
     if field == "world":
-        return f"unknown world {_short(given)}; choose relation (two markers) or scene"
+        return f"unknown world {_short(given)}; choose {WORLD_CHOICES}"
     if kind == "string_too_long" and isinstance(given, str):
         return (f"{field} is {len(given):,} characters long; at most "
                 f"{error.get('ctx', {}).get('max_length')} are read")

@@ -5,8 +5,9 @@ Routes:
 * ``GET /`` and ``/static/...``: the page (plain HTML, CSS and JavaScript shipped in the package; it fetches
   nothing from anywhere else, and its Content-Security-Policy forbids it to);
 * ``GET /api/config``: the models and methods the pickers offer, T and delta_max;
-* ``GET /api/start[?seed=N]``: the start state ``env.reset(seed=N)`` draws (a random N without one), drawn
-  by the env, with the canonical instruction of the goal it was drawn for;
+* ``GET /api/start[?seed=N][&world=W]``: the start state ``env.reset(seed=N)`` draws (a random N without one)
+  in world W (``relation``, ``scene`` or ``arm``), drawn by the env, with the canonical instruction of the goal
+  it was drawn for;
 * ``POST /api/episodes`` (JSON, see :mod:`nesyctl.demo.protocol`): the episode as a ``text/event-stream`` of
   ``start``, then ``step`` per step, then ``end`` (or ``failure`` with one line: a server down, a model that
   would not load). A closed page stops its episode. 503 "busy, try again" when every episode slot is taken;
@@ -20,6 +21,7 @@ elsewhere) and ``X-Content-Type-Options: nosniff``.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import json
 import logging
@@ -42,21 +44,26 @@ from starlette.responses import FileResponse, JSONResponse, Response
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
+from nesyctl.arm.program import ArmProgram
+from nesyctl.demo.arm_episode import MODEL_JOB, ArmEnvPool, LiveArmEpisode, arm_start_preview
 from nesyctl.demo.episode import EpisodeSettings, LiveEpisode, start_preview
 from nesyctl.demo.protocol import (
     MAX_BODY_BYTES,
     MAX_INSTRUCTION_CHARS,
     MAX_SEED,
     METHOD_LABELS,
+    WORLD_CHOICES,
+    WORLDS,
     EpisodeRequest,
     RequestError,
 )
 from nesyctl.demo.scene_episode import LiveSceneEpisode, scene_start_preview
-from nesyctl.demo.worker import CONTROL_LANE, Busy, EpisodeWorker, Ticket, model_lane
+from nesyctl.demo.worker import ARM_LANE, CONTROL_LANE, Busy, EpisodeWorker, Ticket, model_lane
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON
 from nesyctl.errors import ConfigError, NesyctlError
 from nesyctl.llm import DEFAULT_MODEL, get_backend, get_task_backend, list_models
 from nesyctl.relations import CANONICAL_INSTRUCTIONS
+from nesyctl.scenes.program import Program
 from nesyctl.scenes.reasoner import ProgramReasoner
 from nesyctl.symbolic import RelationReasoner
 
@@ -108,6 +115,7 @@ class DemoService:
         self.config = config
         self.models = served_models(config.model)
         self.worker = EpisodeWorker(config.max_episodes)
+        self.arm_envs = ArmEnvPool(config.max_episodes + 1)  # made on the arm lane on first use, kept there
         self._readers: dict[tuple[str, str], Any] = {}  # (world, model) -> reasoner; used on the model's lane
 
     def warm(self) -> None:
@@ -118,29 +126,51 @@ class DemoService:
             episode.close()
         self.worker.call_now(model_lane(self.config.model), first_decision)
 
-    def _open(self, request: EpisodeRequest) -> LiveEpisode | LiveSceneEpisode:
+    def _open(self, request: EpisodeRequest) -> LiveEpisode | LiveSceneEpisode | LiveArmEpisode:
         model = request.model or self.config.model
         key = (request.world, model)
         if key not in self._readers:
-            self._readers[key] = (ProgramReasoner(get_task_backend(model, "program")) if request.world == "scene"
-                                  else RelationReasoner(get_backend(model)))
+            self._readers[key] = (
+                RelationReasoner(get_backend(model)) if request.world == "relation" else
+                ProgramReasoner(get_task_backend(model, "program"),
+                                program_type=ArmProgram if request.world == "arm" else Program))
         settings = EpisodeSettings(request.instruction, request.method, model, request.seed,
                                    self.config.delta_max, self.config.horizon)
         if request.world == "scene":
             return LiveSceneEpisode(settings, self._readers[key])
+        if request.world == "arm":
+            return LiveArmEpisode(settings, self._readers[key], self.arm_envs)
         return LiveEpisode(settings, self._readers[key])
 
+    def close(self) -> None:
+        """Close the kept arm envs on their lane, then stop the lanes (the app's shutdown)."""
+        try:
+            self.worker.call_now(ARM_LANE, self.arm_envs.close)
+        finally:
+            self.worker.shutdown()
+
     async def stream(self, request: EpisodeRequest, ticket: Ticket) -> AsyncIterator[ServerSentEvent]:
-        episode: LiveEpisode | LiveSceneEpisode | None = None
+        episode: LiveEpisode | LiveSceneEpisode | LiveArmEpisode | None = None
         lane = model_lane(request.model or self.config.model)  # loading the model and reading the goal
+        arm = request.world == "arm"  # an arm env lives on the arm lane: every job that touches it runs there
         try:
             episode = await self.worker.call(lane, self._open, request)
-            message = await self.worker.call(lane, episode.begin)
+            if isinstance(episode, LiveArmEpisode):
+                for kind, job in episode.opening():
+                    message = await self.worker.call(lane if kind == MODEL_JOB else ARM_LANE, job)
+            else:
+                message = await self.worker.call(lane, episode.begin)
             yield _event("start", message)
-            lane = lane if episode.steps_call_model else CONTROL_LANE
+            lane = lane if episode.steps_call_model else ARM_LANE if arm else CONTROL_LANE
+            interval = episode.step_interval_s if isinstance(episode, LiveArmEpisode) else 0.0
+            clock = asyncio.get_running_loop()
+            shown = clock.time()
             while not episode.done:
                 message = await self.worker.call(lane, episode.advance)
                 ticket.steps += 1
+                if interval:  # the arm plays at its simulated speed: 40 ms a step, 25 frames/s at most
+                    await asyncio.sleep(max(0.0, shown + interval - clock.time()))
+                    shown = clock.time()
                 yield _event("step", message)
             ticket.outcome = "finished"
             yield _event("end", {"status": episode.status, "success": bool(episode.info.get("success")),
@@ -155,7 +185,7 @@ class DemoService:
                                                          "the server log has the traceback")})
         finally:
             if episode is not None:
-                self.worker.call_later(lane, episode.close)
+                self.worker.call_later(ARM_LANE if arm else lane, episode.close)
 
 
 class _EpisodeStream(EventSourceResponse):
@@ -188,9 +218,11 @@ def create_app(service: DemoService) -> Starlette:
     async def start(request: Request) -> Response:
         seed = _seed(request.query_params.get("seed"))
         world = request.query_params.get("world", "relation")
-        if world not in ("relation", "scene"):
-            raise RequestError(422, f"unknown world {world[:40]!r}; choose relation (two markers) or scene")
-        if world == "scene":
+        if world not in WORLDS:
+            raise RequestError(422, f"unknown world {world[:40]!r}; choose {WORLD_CHOICES}")
+        if world == "arm":  # MuJoCo's env and frames belong to the arm lane's thread
+            message = await service.worker.call(ARM_LANE, arm_start_preview, service.arm_envs, seed)
+        elif world == "scene":
             message = await run_in_threadpool(scene_start_preview, seed, service.config.delta_max)
         else:
             message = await run_in_threadpool(start_preview, seed, service.config.delta_max,
@@ -224,7 +256,7 @@ def create_app(service: DemoService) -> Starlette:
     @contextlib.asynccontextmanager
     async def lifespan(app: Starlette) -> AsyncIterator[None]:
         yield
-        service.worker.shutdown()
+        service.close()
 
     return Starlette(routes=routes, middleware=middleware, exception_handlers=handlers, lifespan=lifespan)
 

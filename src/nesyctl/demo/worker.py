@@ -5,7 +5,9 @@ model's **lane**: one thread per model, taking jobs in arrival order (loading th
 every step of an LLM method). A job that calls no model (every step of DL-only, and of LLM+DL in the scene
 world, which executes the program read at the start) runs on the **control lane**, a thread of its own, so
 it never waits behind model work, however long that takes (a first scene episode with a model that needs the
-few-shot bank builds it first). Each episode has at most one job waiting at a time, so the episodes on a
+few-shot bank builds it first). Every job that touches an arm env (MuJoCo: its EGL context belongs to one
+thread) runs on the **arm lane**, a thread of its own too, so arm episodes take turns with each other only.
+Each episode has at most one job waiting at a time, so the episodes on a
 lane take turns step by step. At most ``capacity`` episodes are admitted in all; the next request is refused
 at once with "busy, try again" instead of waiting without bound.
 
@@ -25,6 +27,7 @@ from typing import Any, TypeVar
 T = TypeVar("T")
 OUTCOMES = ("finished", "failed", "cancelled")
 CONTROL_LANE = "control"  # jobs that call no model
+ARM_LANE = "arm"  # jobs that create, reset, step, render or close an arm env (nesyctl.demo.arm_episode)
 
 
 def model_lane(model: str) -> str:

@@ -4,7 +4,8 @@
 
 const CURVE_CLIP = 1.5; // the distance chart's y axis stops here, as the report's figures do
 const $ = (id) => document.getElementById(id);
-const page = { config: null, seed: null, suggestion: "", running: null, curve: [] };
+const page = { config: null, seed: null, suggestion: "", running: null, curve: [], horizon: null };
+const TICK_STEPS = [1, 2, 5, 10, 20, 50, 100]; // the chart's step ticks: at most 10 of them
 
 function setStatus(text, kind) {
   const status = $("status");
@@ -21,6 +22,7 @@ function cell(row, text, className) {
 }
 
 function showFrame(frame, caption) {
+  $("frame").dataset.world = $("world").value; // the arm's camera frame is scaled smoothly, the boards by pixel
   if (frame) $("frame").src = frame;
   if (caption) $("frame-caption").textContent = caption;
 }
@@ -33,7 +35,7 @@ function showObjects(objects) {
     row.dataset.object = object.id;
     const name = document.createElement("th");
     name.scope = "row";
-    name.textContent = object.id;
+    name.textContent = object.held ? `${object.id} (held)` : object.id;
     row.appendChild(name);
     cell(row, object.x.toFixed(1), "x");
     cell(row, object.y.toFixed(1), "y");
@@ -63,7 +65,7 @@ function svg(name, attributes, text) {
 function drawCurve() {
   const chart = $("distance-chart");
   chart.replaceChildren();
-  const horizon = page.config ? page.config.horizon : 20;
+  const horizon = page.horizon || (page.config ? page.config.horizon : 20);
   const left = 40, right = 370, top = 10, bottom = 160;
   const peak = Math.max(1, ...page.curve);
   const yMax = Math.min(CURVE_CLIP, peak);
@@ -71,7 +73,7 @@ function drawCurve() {
   const y = (v) => bottom - (bottom - top) * Math.min(v, yMax) / yMax;
   chart.appendChild(svg("line", { x1: left, y1: bottom, x2: right, y2: bottom, class: "axis" }));
   chart.appendChild(svg("line", { x1: left, y1: top, x2: left, y2: bottom, class: "axis" }));
-  const every = horizon <= 10 ? 1 : horizon <= 20 ? 2 : 5;
+  const every = TICK_STEPS.find((e) => horizon / e <= 10) || Math.ceil(horizon / 10);
   for (let t = 0; t <= horizon; t += every) {
     chart.appendChild(svg("text", { x: x(t), y: bottom + 14, class: "tick", "text-anchor": "middle" }, String(t)));
   }
@@ -94,6 +96,7 @@ function drawCurve() {
 function clearEpisode() {
   $("decisions").tBodies[0].replaceChildren();
   page.curve = [];
+  page.horizon = null;
   drawCurve();
 }
 
@@ -123,16 +126,27 @@ async function newStart(seed) {
   setStatus(`new start #${start.seed}: type an instruction and press Enter or Run`);
 }
 
+// The arm world's step info: how many program steps are done, what is held, what was knocked.
+function programProgress(message) {
+  if (!message.completed) return "";
+  const parts = [`program steps done ${message.completed.filter(Boolean).length}/${message.completed.length}`];
+  if (message.held) parts.push(`holding ${message.held}`);
+  if (message.displaced && message.displaced.length) parts.push(`displaced: ${message.displaced.join(", ")}`);
+  if (message.fallen && message.fallen.length) parts.push(`fallen: ${message.fallen.join(", ")}`);
+  return `; ${parts.join("; ")}`;
+}
+
 function onEvent(name, message) {
   if (name === "start") {
     const goal = message.goal;
+    page.horizon = message.horizon || null; // the arm's: 100 steps per program step
     showObjects(message.objects);
     if (message.frame) showFrame(message.frame, `start #${message.seed}; the goal the model read: ${goal.relation}`);
     addDecision(0, { ...goal, source: "the goal, read on the start state" }, message.normalized_distance);
     if (message.normalized_distance != null) page.curve.push(message.normalized_distance);
   } else if (name === "step") {
     showObjects(message.objects);
-    showFrame(message.frame, `start #${page.seed}, step ${message.step}`);
+    showFrame(message.frame, `start #${page.seed}, step ${message.step}${programProgress(message)}`);
     addDecision(message.step, message.decision, message.normalized_distance);
     page.curve.push(message.normalized_distance);
   }
