@@ -10,44 +10,25 @@ the first episode of each family as every method played it: the objects' and the
 
 from __future__ import annotations
 
-from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
 from nesyctl.arm.rollout import FAILURES, summarize_arm
+from nesyctl.experiments.family_report import Cells, ReportKind, write_family_report
 from nesyctl.experiments.figures import colour, grouped_bars, label, plt, save
-from nesyctl.experiments.grid import options_text
 from nesyctl.experiments.report import ReportFiles
-from nesyctl.experiments.store import REPORT_DIR, ResultStore
-from nesyctl.experiments.tables import Table, fmt
+from nesyctl.experiments.tables import fmt
 from nesyctl.scenes.rendering import COLOR_RGB
 
 PANEL_IN = 3.4
 HAND_COLOUR = "#555555"
 
 
-def _cells(rows: list[dict]) -> dict[tuple[str, str, str], list[dict]]:
-    cells: dict[tuple[str, str, str], list[dict]] = defaultdict(list)
-    for row in rows:
-        cells[row["method"], row["model"], row["family"]].append(row)
-    return cells
-
-
-def _table(name: str, title: str, caption: str, groups: dict[tuple, list[dict]], keys: list[str]) -> Table:
-    columns = [*keys, "episodes", "success rate [95 %]", "partial credit", "env steps", "wall s", "knocked off",
-               *(f"{cause}" for cause in FAILURES), "decision ms", "reading error mm"]
-    rows, raw = [], []
-    for key, records in groups.items():
-        s = summarize_arm(records)
-        low, high = s["success_ci95"]
-        rows.append([*[label(part) if i == 0 else part for i, part in enumerate(key)], str(s["episodes"]),
-                     f"{fmt(s['success_rate'], 3)} [{fmt(low, 2)}, {fmt(high, 2)}]", fmt(s["partial_credit"], 3),
-                     fmt(s["mean_env_steps"], 1), fmt(s["mean_wall_s"], 2), fmt(s["knocked_off_rate"], 3),
-                     *(str(s["failures"][cause]) for cause in FAILURES), fmt(s["mean_decision_ms"], 0),
-                     fmt(s["mean_reading_error_mm"], 2)])
-        raw.append(s)
-    return Table(name, title, caption, columns, rows, raw)
+def _values(s: dict) -> list[str]:
+    return [fmt(s["mean_env_steps"], 1), fmt(s["mean_wall_s"], 2), fmt(s["knocked_off_rate"], 3),
+            *(str(s["failures"][cause]) for cause in FAILURES), fmt(s["mean_decision_ms"], 0),
+            fmt(s["mean_reading_error_mm"], 2)]
 
 
 def _series(cells: dict, families: list[str]) -> tuple[dict, dict, dict]:
@@ -124,41 +105,22 @@ def arm_paths(rows: list[dict], family: str, folder: Path) -> Path | None:
     return save(figure, folder / f"arm_paths_{family}.png")
 
 
+def _figures(rows: list[dict], cells: Cells, families: list[str], folder: Path) -> list[Path]:
+    return [success_by_family(cells, families, folder), failure_causes(cells, folder)] if rows else []
+
+
+ARM_REPORT = ReportKind(
+    suite="arm", name="arm", title="Arm",
+    caption="Per method, model and task family: success (every step completed on settled positions, out of the "
+            "hand and at rest; nothing else displaced more than 2 cm; nothing fell), partial credit (share of "
+            "steps completed), mean env steps (25 per simulated second) and wall time per episode, the share "
+            "of episodes that knocked an object off the table, the causes of failure, the mean time of one "
+            "model decision and, with --obs pixels, the camera's mean position error.",
+    summarize=summarize_arm, columns=("env steps", "wall s", "knocked off", *FAILURES, "decision ms",
+                                      "reading error mm"),
+    values=_values, figures=_figures, paths=arm_paths)
+
+
 def write_arm_report(directory: Path) -> ReportFiles:
     """Tables and figures of an arm sweep into ``directory/report/``; returns what was written."""
-    store = ResultStore(Path(directory))
-    rows = [row for row in store.records() if row.get("suite") == "arm"]
-    folder = Path(directory) / REPORT_DIR
-    folder.mkdir(parents=True, exist_ok=True)
-    cells = _cells(rows)
-    families = list(dict.fromkeys(row["family"] for row in rows))
-    overall: dict[tuple, list[dict]] = defaultdict(list)
-    for (method, model, _family), records in cells.items():
-        overall[method, model] += records
-    tables = [
-        _table("arm_families", "Arm results by family",
-               "Per method, model and task family: success (every step completed on settled positions, out of the "
-               "hand and at rest; nothing else displaced more than 2 cm; nothing fell), partial credit (share of "
-               "steps completed), mean env steps (25 per simulated second) and wall time per episode, the share "
-               "of episodes that knocked an object off the table, the causes of failure, the mean time of one "
-               "model decision and, with --obs pixels, the camera's mean position error.",
-               cells, ["method", "model", "family"]),
-        _table("arm_overall", "Arm results overall", "All families pooled.", overall, ["method", "model"]),
-    ]
-    table_files = {table.name: table.write(folder) for table in tables}
-    figures = [success_by_family(cells, families, folder), failure_causes(cells, folder)] if rows else []
-    figures += [path for family in families if (path := arm_paths(rows, family, folder)) is not None]
-    index = folder / "report.md"
-    options = store.manifest().get("config", {}).get("model_options", {}) if store.manifest_path.exists() else {}
-    lines = [f"# Arm sweep: {directory}", "", f"{len(rows)} episodes; model options: {options_text(options)}.", ""]
-    for table in tables:
-        lines += [f"## {table.title}", "", table.caption, "", table.to_markdown()]
-    lines += ["## Figures", ""] + [f"![{path.stem}]({path.name})" for path in figures]
-    errors = store.errors()
-    if errors:
-        lines += ["", "## Cells that did not run", ""] + [f"- {e['method']} {e['model']} {e['relation']}: "
-                                                          f"{e['error']}" for e in errors[-20:]]
-    index.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    files = ReportFiles(index)
-    files.tables, files.figures = table_files, figures
-    return files
+    return write_family_report(directory, ARM_REPORT)

@@ -124,7 +124,7 @@ class _Writer:
         if isinstance(event, ModelLoaded):
             _record_description(self.store, event.model, event.description)
         elif isinstance(event, CellsFailed):
-            _fail_cells(self.store, self.outcome, self.progress, list(event.specs), event.error, event.stage)
+            fail_cells(self.store, self.outcome, self.progress, list(event.specs), event.error, event.stage)
         else:
             spec = event.spec
             self.store.append(event.row)
@@ -171,9 +171,10 @@ def _grouped(pending: list[EpisodeSpec]) -> dict[tuple[str, str], list[EpisodeSp
     return groups
 
 
-def _fail_cells(store: ResultStore, outcome: SweepOutcome, progress: Progress, specs: list[EpisodeSpec],
-                error: Exception | str, stage: str) -> None:
-    """Record one error per failed (method, model, relation) cell and count its episodes as done (failed)."""
+def fail_cells(store: ResultStore, outcome: SweepOutcome, progress: Progress, specs: Sequence[Any],
+               error: Exception | str, stage: str) -> None:
+    """Record one error per failed (method, model, relation) cell and count its episodes as done (failed);
+    ``specs`` are the cell's episodes (anything with ``method``, ``model`` and ``relation``)."""
     cells: dict[tuple[str, str, str], int] = {}
     for spec in specs:
         cell = (spec.method, spec.model, spec.relation)
@@ -190,7 +191,8 @@ def _fail_cells(store: ResultStore, outcome: SweepOutcome, progress: Progress, s
     progress.done += len(specs)
 
 
-def _record_model(store: ResultStore, model: str, policy: Any) -> None:
+def record_model(store: ResultStore, model: str, policy: Any) -> None:
+    """Describe ``model`` (as ``policy`` loaded it) in the manifest, once per model; DL-only has none."""
     if model != NO_MODEL:
         _record_description(store, model, describe_model(policy, model))
 
