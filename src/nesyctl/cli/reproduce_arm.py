@@ -1,63 +1,28 @@
 """`nesyctl reproduce --suite arm`: the three methods x models x task families x N on the arm world (MuJoCo).
 
-Reads the options it shares with the paper's suite: ``--models`` (default: the embedded default model only),
-``--methods`` (a subset of dl, llm, llm+dl; default all three), ``--tasks`` (arm families, or all),
-``--episodes`` (per cell; default 20, 2 with ``--quick``), ``--phrasing``, ``--seed``, ``--model-option``
-(every model's backend), ``--out``,
-and ``--no-report``. The camera's runs (``obs="pixels"`` in :class:`ArmSweepConfig`) are ``nesyctl run --env arm
+Reads the options every family suite reads (:mod:`nesyctl.cli.family_reproduce`), ``--tasks`` naming arm
+families. The camera's runs (``obs="pixels"`` in :class:`ArmSweepConfig`) are ``nesyctl run --env arm
 --obs pixels`` and ``benchmarks/bench_arm.py``.
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 
-from nesyctl.cli import checks
-from nesyctl.cli.reproduce import EXIT_PARTIAL, RUNS_DIR, check_models
-from nesyctl.errors import ConfigError
-from nesyctl.relations import RELATIONS
+from nesyctl.cli.family_reproduce import READS as FAMILY_READS
+from nesyctl.cli.family_reproduce import family_options, run_family_suite
 
-READS = frozenset({"models", "methods", "tasks", "episodes", "phrasing", "seed", "quick", "out", "no_report",
-                   "model_option"})
+READS = FAMILY_READS  # the family suites' options, no more
 
 
 def config_from_args(args: argparse.Namespace):
-    from nesyctl.experiments.arm_suite import (
-        ARM_EPISODES,
-        ARM_METHODS,
-        DEFAULT_ARM_MODELS,
-        QUICK_ARM_EPISODES,
-        ArmSweepConfig,
-    )
-    from nesyctl.experiments.grid import PAPER_METHODS
+    from nesyctl.experiments.arm_suite import ArmSweepConfig
 
-    methods = ARM_METHODS if tuple(args.methods) == PAPER_METHODS else tuple(args.methods)
-    families = () if tuple(args.tasks) == RELATIONS else tuple(args.tasks)  # "all" (the default): every family
-    if args.models == ():
-        raise ConfigError("--models names no model; pass comma-separated specs, e.g. --models smollm2")
-    episodes = args.episodes or (QUICK_ARM_EPISODES if args.quick else ARM_EPISODES)
-    return ArmSweepConfig(models=tuple(args.models or DEFAULT_ARM_MODELS), methods=methods, families=families,
-                          episodes=episodes, phrasing=args.phrasing, seed=args.seed,
-                          model_options=checks.model_options(args.model_option))
-
-
-def default_out(args: argparse.Namespace) -> Path:
-    return RUNS_DIR / f"reproduce-arm-{args.phrasing}{'-quick' if args.quick else ''}"
+    return ArmSweepConfig(**family_options(args))
 
 
 def handler(args: argparse.Namespace) -> int:
     from nesyctl.experiments.arm_report import write_arm_report
     from nesyctl.experiments.arm_suite import run_arm_sweep
 
-    config = config_from_args(args)
-    check_models(config.models, config.model_options)
-    out = checks.writable_folder(args.out or default_out(args))
-    outcome = run_arm_sweep(config, out, command_line=["nesyctl", *sys.argv[1:]], progress_stream=sys.stderr)
-    print(f"{outcome.ran} episodes run, {outcome.skipped} already saved, {len(outcome.failed_cells)} cells "
-          f"failed, {outcome.elapsed_s:.1f} s; results in {out}")
-    if not args.no_report:
-        files = write_arm_report(out)
-        print(f"report: {files.index}")
-    return EXIT_PARTIAL if outcome.failed_cells else 0
+    return run_family_suite(args, "arm", config_from_args(args), run_arm_sweep, write_arm_report)

@@ -10,9 +10,11 @@ gives the policy object positions read from the top camera (success is judged on
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from nesyctl.cli import checks, output, run_output
+from nesyctl.cli import checks
 from nesyctl.cli.run import tasks_of
+from nesyctl.cli.run_families import family_summary, play_families, print_summary
 
 OPTIONS = frozenset({"phrasing", "obs", "retries"})
 REASONS = {
@@ -43,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
                           "step (Fetch's bound); drop it")
     from nesyctl.arm.env import make_arm_env
     from nesyctl.arm.families import FAMILIES
-    from nesyctl.arm.language import instruction as phrase
+    from nesyctl.arm.language import instruction
     from nesyctl.arm.policies import METHODS, make_arm_policy
     from nesyctl.arm.rollout import run_arm_episode, summarize_arm
 
@@ -58,43 +60,26 @@ def run(args: argparse.Namespace) -> int:
         from nesyctl.arm.pixels import ArmPixelsObservation
 
         env = ArmPixelsObservation(env)
-    probe = make_arm_env()
     frames: list = []
-    ticker = run_output.Ticker(len(tasks) * args.episodes)
-    records, families = [], {}
+
+    def play(family: str, seed: int, text: str, first: bool) -> dict:
+        draw = _frame_taker(frames) if args.gif is not None and first else None
+        return run_arm_episode(env, policy, seed=seed, options={"family": family, "instruction": text},
+                               on_step=draw).as_dict()
+
+    def phrase(world: Any, seed: int) -> str:
+        return instruction(world.scene, world.program, seed=seed, style=args.phrasing)
+
     try:
-        for family in tasks:
-            rows = []
-            for episode in range(args.episodes):
-                seed = args.seed + episode
-                text = args.instruction
-                if text is None:  # the task, to phrase it (DL-only reads no words, but the record shows them)
-                    probe.reset(seed=seed, options={"family": family})
-                    text = phrase(probe.unwrapped.scene, probe.unwrapped.program, seed=seed, style=args.phrasing)
-                draw = _frame_taker(frames) if args.gif is not None and not records and not rows else None
-                rows.append(run_arm_episode(env, policy, seed=seed, options={"family": family, "instruction": text},
-                                            on_step=draw).as_dict())
-                ticker.advance()
-            families[family] = summarize_arm(rows)
-            records += rows
+        records, families = play_families(args, tasks, make_arm_env(), phrase, play, summarize_arm)
     finally:
         env.close()
-        probe.close()
     if args.gif is not None:
         _write_gif(args.gif, frames, records[0])
-    summary = {"env": "arm", "method": args.method, "model": policy.model_spec,
-               "model_options": checks.model_options(args.model_option), "task": args.task,
-               "phrasing": args.phrasing if args.instruction is None else "given", "instruction": args.instruction,
-               "obs": args.obs, "episodes_per_task": args.episodes, "episodes_total": len(records),
-               "seed": args.seed, "checkpoint": args.checkpoint, "gif": None if args.gif is None else str(args.gif),
-               **summarize_arm(records)}
-    del summary["episodes"]  # the total is episodes_total; --episodes is per family (episodes_per_task)
+    summary = family_summary(args, "arm", policy.model_spec, records, summarize_arm(records), obs=args.obs)
     summary.update(llm_calls=sum(r["llm_calls"] for r in records), retries=args.retries, families=families)
-    if args.json:
-        print(output.dumps(summary))
-    else:
-        settings = [f"seed {args.seed}", f"phrasing {summary['phrasing']}", f"obs {args.obs}"]
-        run_output.print_text(summary, settings, COLUMNS, "families")
+    print_summary(args, summary, [f"seed {args.seed}", f"phrasing {summary['phrasing']}", f"obs {args.obs}"],
+                  COLUMNS)
     return 0
 
 

@@ -13,9 +13,11 @@ line, with the reason (:data:`REASONS`).
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from nesyctl.cli import checks, output, robustness_options, run_output
+from nesyctl.cli import checks, robustness_options, run_output
 from nesyctl.cli.run import tasks_of
+from nesyctl.cli.run_families import family_summary, play_families, print_summary
 
 OPTIONS = frozenset({"phrasing", "noise", "bias", "quantization", "dropout", "fault_rate", "fault_kinds",
                      "retries"})
@@ -57,47 +59,34 @@ def run(args: argparse.Namespace) -> int:
                                delta_max=args.delta_max, model_options=checks.model_options(args.model_option),
                                retries=args.retries, backend_wrapper=inject if faults is not None else None)
     env = sensor.apply(make_scene_env(delta_max=args.delta_max, bounded=policy.bounded))
-    probe = make_scene_env(delta_max=args.delta_max)
-    ticker = run_output.Ticker(len(tasks) * args.episodes)
-    records, families, injected = [], {}, 0
-    for family in tasks:
-        rows = []
-        for episode in range(args.episodes):
-            seed = args.seed + episode
-            instruction = args.instruction
-            if instruction is None:  # the task, to phrase it (DL-only reads no words, but the record shows them)
-                probe.reset(seed=seed, options={"family": family})
-                instruction = verbalize(probe.unwrapped.scene, probe.unwrapped.program, seed=seed,
-                                        style=args.phrasing)[0]
-            options = {"family": family, "instruction": instruction}
-            for injector in injectors:
-                injector.reseed(seed)
-            rows.append(run_scene_episode(env, policy, seed=seed, options=options).as_dict())
-            injected += sum(sum(injector.counts.values()) for injector in injectors)
-            ticker.advance()
-        families[family] = summarize_scenes(rows)
-        records += rows
+    injected = 0
+
+    def play(family: str, seed: int, instruction: str, first: bool) -> dict:
+        nonlocal injected
+        for injector in injectors:
+            injector.reseed(seed)
+        record = run_scene_episode(env, policy, seed=seed, options={"family": family, "instruction": instruction})
+        injected += sum(sum(injector.counts.values()) for injector in injectors)
+        return record.as_dict()
+
+    def phrase(world: Any, seed: int) -> str:
+        return verbalize(world.scene, world.program, seed=seed, style=args.phrasing)[0]
+
+    records, families = play_families(args, tasks, make_scene_env(delta_max=args.delta_max), phrase, play,
+                                      summarize_scenes)
     env.close()
     if args.gif is not None:
         from nesyctl.animation import scene_episode_frames
 
         first = records[0]
         run_output.write_gif(args.gif, scene_episode_frames(first), f"{first['family']}, seed {first['seed']}")
-    summary = {"env": "scene", "method": args.method, "model": policy.model_spec,
-               "model_options": checks.model_options(args.model_option), "task": args.task,
-               "phrasing": args.phrasing if args.instruction is None else "given", "instruction": args.instruction,
-               "episodes_per_task": args.episodes, "episodes_total": len(records), "delta_max": args.delta_max,
-               "seed": args.seed, "checkpoint": args.checkpoint, "gif": None if args.gif is None else str(args.gif),
-               **summarize_scenes(records)}
-    del summary["episodes"]  # the total is episodes_total; --episodes is per family (episodes_per_task)
+    summary = family_summary(args, "scene", policy.model_spec, records, summarize_scenes(records),
+                             delta_max=args.delta_max)
     summary.update({dest: value for dest, value in robustness_options.summary(args).items()
                     if dest in OPTIONS or dest in ("obs", "on_invalid")})  # the two read at their defaults
     summary.update(llm_calls=sum(r["llm_calls"] for r in records), faults_injected=injected,
                    mean_reading_error_px=round(sum(r["reading_error_px"] for r in records) / len(records), 4),
                    families=families)
-    if args.json:
-        print(output.dumps(summary))
-    else:
-        settings = [f"seed {args.seed}", f"delta_max {args.delta_max:g}", f"phrasing {summary['phrasing']}"]
-        run_output.print_text(summary, settings, COLUMNS, "families")
+    print_summary(args, summary, [f"seed {args.seed}", f"delta_max {args.delta_max:g}",
+                                  f"phrasing {summary['phrasing']}"], COLUMNS)
     return 0
