@@ -9,7 +9,8 @@ What the camera cannot see well is estimated, the way a robot keeps track of wha
 anything within ``OCCLUSION_RADIUS_M`` of the grip site (horizontally) is not trusted (the hand hides part of
 it, and what shows between the fingers lies lower than its top); an object the fingers hold (its last
 estimate in the hand, the fingers closed to an object's width, and the last command not opening them) moves
-with the grip site; any other object not seen keeps its last estimate. At reset the arm is clear of the view, so every object is seen.
+with the grip site; any other object not seen keeps its last estimate. At reset the arm is clear of the view,
+so every object is seen.
 """
 
 from __future__ import annotations
