@@ -175,3 +175,22 @@ def test_sampled_tasks_do_not_depend_on_the_env():
     first = sample_task("sequence", np.random.default_rng(8))
     again = sample_task("sequence", np.random.default_rng(8))
     assert first.program == again.program and first.scene == again.scene
+
+
+@pytest.mark.parametrize(("backend", "words"), [("nonsense", "MuJoCo would not start"),
+                                                 ("osmesa", "MuJoCo cannot render here")])
+def test_a_rendering_backend_that_cannot_work_ends_in_one_line(backend, words):
+    import ctypes.util
+    import os
+    import subprocess
+    import sys
+
+    if backend == "osmesa" and ctypes.util.find_library("OSMesa") is not None:
+        pytest.skip("OSMesa is installed here, so it can render")
+    command = [sys.executable, "-m", "nesyctl", "run", "--env", "arm", "--method", "dl", "--task", "pair",
+               "--episodes", "1", "--obs", "pixels"]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "MUJOCO_GL": backend})
+    assert done.returncode == 2, done.stderr[-2000:]
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0] and "MUJOCO_GL" in lines[0], done.stderr[-2000:]

@@ -28,6 +28,10 @@ class NativeCrashError(NesyctlError):
     take this process down."""
 
 
+class RenderingUnavailableError(NesyctlError):
+    """MuJoCo could not open an offscreen rendering context here (no EGL or OSMesa library)."""
+
+
 class BackendTimeoutError(BackendUnavailableError):
     """One call got no answer within its timeout; unlike a server that is down, the next call may answer.
 

@@ -13,14 +13,27 @@ Everything the caller reads is in table coordinates (:mod:`nesyctl.arm.table`).
 from __future__ import annotations
 
 import copy
+import ctypes.util
+import os
 
-import mujoco  # nesyctl.arm (this package) has set MUJOCO_GL before this line runs
 import numpy as np
 
 from nesyctl.arm import constants as c
 from nesyctl.arm.mjcf import CAMERA, FINGER_ACTUATORS, OBJECT_IDS, scene_xml
 from nesyctl.arm.table import HALF as WORKSPACE_HALF
 from nesyctl.arm.table import table_from_world, world_delta, world_from_table
+from nesyctl.errors import RenderingUnavailableError
+
+RENDER_LIBRARIES = {  # MUJOCO_GL -> (the library it loads, how to install it)
+    "egl": ("EGL", "Mesa's EGL: sudo apt-get install -y libegl1 libegl-mesa0 libgl1-mesa-dri"),
+    "osmesa": ("OSMesa", "OSMesa: sudo apt-get install -y libosmesa6, or MUJOCO_GL=egl with Mesa's EGL"),
+}
+
+try:
+    import mujoco  # nesyctl.arm (this package) has set MUJOCO_GL before this line runs
+except RuntimeError as _error:  # an MUJOCO_GL value this platform has no backend for
+    raise RenderingUnavailableError(f"MuJoCo would not start: {_error}; set MUJOCO_GL=egl (or osmesa), or "
+                                    "unset it") from None
 
 FINGERTIP_BELOW_GRIP_M = 0.0185  # the finger pads reach 18.5 mm below Fetch's grip site
 TABLE_CLEARANCE_M = 0.002  # the mocap keeps the fingertips at least this far above the table
@@ -178,7 +191,16 @@ class ArmSimulation:
         """The top camera's (height, width, 3) uint8 frame, or its (height, width) depth in metres."""
         if self._renderer is None or self._renderer_size != (width, height):
             self.close_renderer()
-            self._renderer = self.mujoco.Renderer(self.model, height=height, width=width)
+            backend = os.environ.get("MUJOCO_GL", "").lower().strip()
+            if backend in RENDER_LIBRARIES and ctypes.util.find_library(RENDER_LIBRARIES[backend][0]) is None:
+                raise RenderingUnavailableError(f"MuJoCo cannot render here: MUJOCO_GL={backend} needs "
+                                                f"{RENDER_LIBRARIES[backend][1]}")
+            try:
+                self._renderer = self.mujoco.Renderer(self.model, height=height, width=width)
+            except Exception as error:  # a library that is there but opens no context
+                raise RenderingUnavailableError(
+                    f"MuJoCo cannot render here (MUJOCO_GL={backend}: {' '.join(str(error).split())[:160]}); "
+                    f"{RENDER_LIBRARIES.get(backend, RENDER_LIBRARIES['egl'])[1]}") from None
             self._renderer_size = (width, height)
         renderer = self._renderer
         if depth:

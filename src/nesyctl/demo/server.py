@@ -60,7 +60,7 @@ from nesyctl.demo.protocol import (
 from nesyctl.demo.scene_episode import LiveSceneEpisode, scene_start_preview
 from nesyctl.demo.worker import ARM_LANE, CONTROL_LANE, Busy, EpisodeWorker, Ticket, model_lane
 from nesyctl.env import DEFAULT_DELTA_MAX, DEFAULT_HORIZON
-from nesyctl.errors import ConfigError, NesyctlError
+from nesyctl.errors import ConfigError, NesyctlError, RenderingUnavailableError
 from nesyctl.llm import DEFAULT_MODEL, get_backend, get_task_backend, list_models
 from nesyctl.relations import CANONICAL_INSTRUCTIONS
 from nesyctl.scenes.program import Program
@@ -221,7 +221,10 @@ def create_app(service: DemoService) -> Starlette:
         if world not in WORLDS:
             raise RequestError(422, f"unknown world {world[:40]!r}; choose {WORLD_CHOICES}")
         if world == "arm":  # MuJoCo's env and frames belong to the arm lane's thread
-            message = await service.worker.call(ARM_LANE, arm_start_preview, service.arm_envs, seed)
+            try:
+                message = await service.worker.call(ARM_LANE, arm_start_preview, service.arm_envs, seed)
+            except RenderingUnavailableError as error:  # the machine, not the request: 503 and the fix
+                return JSONResponse({"error": _one_line(str(error))}, status_code=503)
         elif world == "scene":
             message = await run_in_threadpool(scene_start_preview, seed, service.config.delta_max)
         else:
