@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from nesyctl.cli import checks
-from nesyctl.cli.reproduce import EXIT_PARTIAL, RUNS_DIR, check_models
+from nesyctl.cli.reproduce import RUNS_DIR, check_models, finish_sweep
 from nesyctl.errors import ConfigError
 from nesyctl.relations import RELATIONS
 
@@ -49,9 +49,4 @@ def run_family_suite(args: argparse.Namespace, suite: str, config: Any, sweep: C
     check_models(config.models, config.model_options)
     out = checks.writable_folder(args.out or default_out(args, suite))
     outcome = sweep(config, out, command_line=["nesyctl", *sys.argv[1:]], progress_stream=sys.stderr)
-    print(f"{outcome.ran} episodes run, {outcome.skipped} already saved, {len(outcome.failed_cells)} cells "
-          f"failed, {outcome.elapsed_s:.1f} s; results in {out}")
-    if not args.no_report:
-        files = report(out)
-        print(f"report: {files.index}")
-    return EXIT_PARTIAL if outcome.failed_cells else 0
+    return finish_sweep(args, outcome, out, report)

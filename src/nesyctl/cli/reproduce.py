@@ -167,9 +167,15 @@ def handler(args: argparse.Namespace) -> int:
     lockstep = {} if args.lockstep is None else {"lockstep": args.lockstep}
     outcome = run_sweep(config, out, command_line=["nesyctl", *sys.argv[1:]], progress_stream=sys.stderr,
                         executor=args.executor, address=args.address, **lockstep)
+    return finish_sweep(args, outcome, out, write_report)
+
+
+def finish_sweep(args: argparse.Namespace, outcome: Any, out: Path, report: Any) -> int:
+    """Print what a sweep ran, write its report (``report(out)``) unless ``--no-report``; the exit status
+    (EXIT_PARTIAL when a cell failed)."""
     print(f"{outcome.ran} episodes run, {outcome.skipped} already saved, {len(outcome.failed_cells)} cells "
           f"failed, {outcome.elapsed_s:.1f} s; results in {out}")
     if not args.no_report:
-        files = write_report(out)
+        files = report(out)
         print(f"report: {files.index}")
     return EXIT_PARTIAL if outcome.failed_cells else 0

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from nesyctl.cli import checks
-from nesyctl.cli.reproduce import EXIT_PARTIAL, RUNS_DIR, check_models
+from nesyctl.cli.reproduce import RUNS_DIR, check_models, finish_sweep
 from nesyctl.errors import ConfigError
 
 READS = frozenset({"models", "methods", "tasks", "episodes", "seed", "preset", "delta_max", "horizon", "replan",
@@ -55,9 +55,4 @@ def handler(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out} is a file; pass a folder")
     outcome = run_robustness(config, out, command_line=["nesyctl", *sys.argv[1:]], progress_stream=sys.stderr)
-    print(f"{outcome.ran} episodes run, {outcome.skipped} already saved, {len(outcome.failed_cells)} cells "
-          f"failed, {outcome.elapsed_s:.1f} s; results in {out}")
-    if not args.no_report:
-        files = write_robustness_report(out)
-        print(f"report: {files.index}")
-    return EXIT_PARTIAL if outcome.failed_cells else 0
+    return finish_sweep(args, outcome, out, write_robustness_report)
