@@ -87,7 +87,7 @@ def test_llm_dl_reads_a_stacking_instruction_with_the_arm_program(env):
     decision = reasoner.decide(f"Put {words[0]} on top of {words[1]}", scene)
     assert decision.valid  # a program, or none with a reason: either way the model's words were a program
     record = run_arm_episode(env, policy, seed=2, options={"family": "stack", "instruction": "Do not move anything"})
-    assert record.decided_program is None and not record.success
+    assert record.decided_program is None and not record.success and record.failure == "no_program"
     assert np.allclose(record.positions[-1], record.positions[0], atol=2.0)  # none moves nothing (px)
 
 

@@ -20,7 +20,9 @@ from nesyctl.arm.table import to_board
 from nesyctl.scenes.rollout import note_decisions, summarize_scenes
 from nesyctl.wrappers.base import TRUE_STATE_KEY
 
-FAILURES = ("missed_grasp", "drop", "collision", "timeout")
+PHYSICAL_FAILURES = ("missed_grasp", "drop", "collision", "timeout")  # what the monitor saw (nesyctl.arm.monitor)
+READING_FAILURES = ("no_program", "wrong_program")  # a language model's program: none, or not the one asked for
+FAILURES = PHYSICAL_FAILURES + READING_FAILURES
 
 
 @dataclass
@@ -102,7 +104,13 @@ def run_arm_episode(env: gym.Env, policy: Any, seed: int, options: dict[str, Any
     record.displaced, record.fallen = list(info["displaced"]), list(info["fallen"])
     record.knocked_off = bool(np.any(true[:, 2] < -c.OFF_TABLE_DROP_M))
     record.sim_time_s, record.reading_error_mm = float(info["sim_time_s"]), float(np.mean(errors))
-    return note_decisions(record, policy, started)
+    record = note_decisions(record, policy, started)
+    if not record.success and getattr(policy, "decision", None) is not None:  # the failure began in the reading
+        if record.decided_program is None:
+            record.failure = "no_program"
+        elif record.decided_program != env.unwrapped.program.compact():
+            record.failure = "wrong_program"
+    return record
 
 
 def _note(record: ArmEpisodeRecord, info: dict, true: np.ndarray, observation: dict) -> None:
