@@ -70,6 +70,11 @@ class ArmPolicy:
     def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         raise NotImplementedError
 
+    def reading_failure(self, asked: ArmProgram) -> str | None:
+        """Why an episode failed, where the failure began in reading the instruction (``no_program``: nothing
+        to carry out; ``wrong_program``: not ``asked``); None for a policy that reads nothing."""
+        return None
+
     def _positions(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         if not self.started:
             raise ConfigError(f"call {type(self).__name__}.reset(info) with the env's reset info before act()")
@@ -160,6 +165,13 @@ class ArmLLMDLPolicy(ArmProgramPolicy):
         require_instruction(info, self.name, parse_arm_program)
         super().reset(info)
 
+    def reading_failure(self, asked: ArmProgram) -> str | None:
+        if self.decision is None:  # never asked (the episode ended first)
+            return None
+        if self.program is None:
+            return "no_program"
+        return None if self.program.compact() == asked.compact() else "wrong_program"
+
     def choose_program(self, positions_m: np.ndarray) -> ArmProgram | None:
         self.decision = decide_program(self.reasoner, self.instruction, board_scene(self.info, positions_m),
                                        self.retries, self.stats)
@@ -177,11 +189,12 @@ class ArmLLMOnlyPolicy(ArmPolicy):
         self.reasoner, self.model_spec, self.retries = reasoner, model_spec, check_retries(retries)
         self.moves: list[tuple[int, np.ndarray]] = []
         self.asked = False
+        self.planned = 0  # moves the model wrote
 
     def reset(self, info: dict[str, Any]) -> None:
         require_instruction(info, self.name, parse_arm_program)
         super().reset(info)
-        self.moves, self.asked = [], False
+        self.moves, self.asked, self.planned = [], False, 0
 
     def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         positions_m = self._positions(observation)
@@ -196,12 +209,16 @@ class ArmLLMOnlyPolicy(ArmPolicy):
         if not self.moves and not self.asked:  # ask once; what it wrote is then carried out
             self.asked = True
             self.moves = self._ask(board_scene(self.info, positions_m))
+            self.planned = len(self.moves)
         if not self.moves:
             self.stats.relations.append("none")
             return HOLD_STILL.copy()
         index, target = self.moves[0]
         self.stats.relations.append("coordinates")
         return expert_action(gripper, positions_m[index], target)[0]
+
+    def reading_failure(self, asked: ArmProgram) -> str | None:
+        return "no_program" if self.asked and not self.planned else None
 
     def _ask(self, scene: Scene) -> list[tuple[int, np.ndarray]]:
         for _ in range(1 + self.retries):

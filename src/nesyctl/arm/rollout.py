@@ -105,11 +105,8 @@ def run_arm_episode(env: gym.Env, policy: Any, seed: int, options: dict[str, Any
     record.knocked_off = bool(np.any(true[:, 2] < -c.OFF_TABLE_DROP_M))
     record.sim_time_s, record.reading_error_mm = float(info["sim_time_s"]), float(np.mean(errors))
     record = note_decisions(record, policy, started)
-    if not record.success and getattr(policy, "decision", None) is not None:  # the failure began in the reading
-        if record.decided_program is None:
-            record.failure = "no_program"
-        elif record.decided_program != env.unwrapped.program.compact():
-            record.failure = "wrong_program"
+    if not record.success:  # a failure that began in the reading is named for it (a policy of one's own: no hook)
+        record.failure = getattr(policy, "reading_failure", lambda _: None)(env.unwrapped.program) or record.failure
     return record
 
 
