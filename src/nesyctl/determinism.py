@@ -33,8 +33,8 @@ from typing import Any
 PINNED = {"ATEN_CPU_CAPABILITY": "default", "MKL_CBWR": "COMPATIBLE"}
 # what `nesyctl train` promises, and where it was checked (README, `nesyctl train --help` and its last line)
 BYTES_PROMISE = ("the same bytes on any x86-64 CPU, Intel or AMD, with torch 2.13.0 (checked on an Intel Xeon "
-                 "with AVX-512 and, under QEMU, as Intel Haswell and AMD EPYC); another torch or numpy, or an "
-                 "ARM CPU, may give other bytes")
+                 "and an AMD EPYC, both with AVX-512, and, under QEMU, as Intel Haswell and AMD EPYC); another "
+                 "torch or numpy, or an ARM CPU, may give other bytes")
 # MKL's code-branch numbers (mkl_cbwr_get(MKL_CBWR_BRANCH)), named as MKL_CBWR takes them
 MKL_BRANCHES = {1: "OFF", 2: "AUTO", 3: "COMPATIBLE", 4: "SSE2", 6: "SSSE3", 7: "SSE4_1", 8: "SSE4_2", 9: "AVX",
                 10: "AVX2", 11: "AVX512_MIC", 12: "AVX512", 13: "AVX512_MIC_E1", 14: "AVX512_E1"}
