@@ -189,8 +189,9 @@ def test_a_rendering_backend_that_cannot_work_ends_in_one_line(backend, words):
         pytest.skip("OSMesa is installed here, so it can render")
     command = [sys.executable, "-m", "nesyctl", "run", "--env", "arm", "--method", "dl", "--task", "pair",
                "--episodes", "1", "--obs", "pixels"]
+    environment = {key: value for key, value in os.environ.items() if key != "PYOPENGL_PLATFORM"}  # set by EGL
     done = subprocess.run(command, capture_output=True, text=True, timeout=300,
-                          env={**os.environ, "MUJOCO_GL": backend})
+                          env={**environment, "MUJOCO_GL": backend})
     assert done.returncode == 2, done.stderr[-2000:]
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and words in lines[0] and "MUJOCO_GL" in lines[0], done.stderr[-2000:]

@@ -31,9 +31,10 @@ RENDER_LIBRARIES = {  # MUJOCO_GL -> (the library it loads, how to install it)
 
 try:
     import mujoco  # nesyctl.arm (this package) has set MUJOCO_GL before this line runs
-except RuntimeError as _error:  # an MUJOCO_GL value this platform has no backend for
-    raise RenderingUnavailableError(f"MuJoCo would not start: {_error}; set MUJOCO_GL=egl (or osmesa), or "
-                                    "unset it") from None
+except (RuntimeError, ImportError) as _error:  # a MUJOCO_GL value with no backend here, or one PyOpenGL refuses
+    _why = " ".join(str(_error).split())[:200]
+    raise RenderingUnavailableError(f"MuJoCo would not start: {_why}; set MUJOCO_GL=egl (or osmesa) and "
+                                    "PYOPENGL_PLATFORM to the same, or unset both") from None
 
 FINGERTIP_BELOW_GRIP_M = 0.0185  # the finger pads reach 18.5 mm below Fetch's grip site
 TABLE_CLEARANCE_M = 0.002  # the mocap keeps the fingertips at least this far above the table
