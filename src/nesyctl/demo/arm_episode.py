@@ -36,6 +36,7 @@ from nesyctl.arm.language import instruction as phrase
 from nesyctl.arm.policies import ArmDLPolicy, ArmLLMOnlyPolicy, board_scene, make_arm_policy
 from nesyctl.arm.table import to_board
 from nesyctl.demo.episode import EpisodeSettings, Message, frame_data_url
+from nesyctl.demo.scene_episode import program_goal
 from nesyctl.errors import ConfigError
 
 MODEL_JOB, ENV_JOB = "model", "env"  # which lane a job of the opening runs on: the model's, or the arm's
@@ -157,8 +158,7 @@ class LiveArmEpisode:
     def begin(self) -> Message:
         """The env reset to the same table with the model's program as its goal, or the end (arm lane)."""
         settings, decision = self.settings, self._decision
-        goal = {"raw": decision.parse, "relation": decision.program.compact() if decision.program else "none",
-                "confidence": decision.confidence, "latency_ms": decision.latency_ms, "valid": decision.valid}
+        goal = program_goal(decision)
         message: Message = {"seed": settings.seed, "world": "arm", "method": settings.method,
                             "model": settings.model, "instruction": settings.instruction, "goal": goal,
                             "objects": arm_objects(self.info), "step": 0}

@@ -53,8 +53,7 @@ class LiveSceneEpisode:
         self.env.reset(seed=settings.seed)
         scene = self.env.unwrapped.scene
         decision = self.reader.decide(settings.instruction, scene)
-        goal = {"raw": decision.parse, "relation": decision.program.compact() if decision.program else "none",
-                "confidence": decision.confidence, "latency_ms": decision.latency_ms, "valid": decision.valid}
+        goal = program_goal(decision)
         message: Message = {"seed": settings.seed, "world": "scene", "method": settings.method,
                             "model": settings.model, "instruction": settings.instruction, "goal": goal,
                             "objects": self.env.unwrapped.objects(), "step": 0}
@@ -105,3 +104,10 @@ class LiveSceneEpisode:
         return {"step": self.steps, "objects": scene_objects(self.env, self.observation),
                 "distance": self.info["distance"], "normalized_distance": self.info["normalized_distance"],
                 "success": self.info["success"], "done": self.done, "frame": frame_data_url(self.env.render())}
+
+
+def program_goal(decision: Any) -> Message:
+    """The ``goal`` of a start event for a program decision (scene and arm worlds): what the model wrote, the
+    program (or "none"), its confidence, latency and validity."""
+    return {"raw": decision.parse, "relation": decision.program.compact() if decision.program else "none",
+            "confidence": decision.confidence, "latency_ms": decision.latency_ms, "valid": decision.valid}
