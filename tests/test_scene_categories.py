@@ -12,13 +12,19 @@ from nesyctl.errors import ConfigError
 from nesyctl.scenes import safeguards
 from nesyctl.scenes.grounding import ground
 from nesyctl.scenes.language import generator
-from nesyctl.scenes.language.categories import BUILDERS, CATEGORIES, GROUPS, generate
+from nesyctl.scenes.language.categories import (
+    BUILDERS,
+    CATEGORIES,
+    GROUPS,
+    HELD_OUT_SPLITS,
+    generate,
+    held_out_split,
+)
 from nesyctl.scenes.parse import parse_text
 from nesyctl.scenes.program import parse_program
 from nesyctl.scenes.scene import parse_scene
 
 DATA = Path(__file__).resolve().parents[1] / "data"
-HELD_OUT = {"goals": (300, 11), "references": (100, 12), "guards": (250, 13), "refusals": (280, 14)}  # data/README
 
 
 @pytest.fixture(scope="module")
@@ -62,6 +68,9 @@ def test_labels_follow_what_each_category_says(drawn):
         step = parse_text(item["parse"], 3).steps[0]
         assert {step.move.pick, getattr(step.target, "pick", None)} & {"top", "bottom", "left", "right"}
     assert all(" on " in item["parse"] for item in drawn["stack"])  # the language says it; the board refuses
+    for item in drawn["stack_in_sequence"]:  # a sequence with a stack among its steps, the last one a stack
+        clauses = item["parse"].removesuffix(" - end").split(" then ")
+        assert 2 <= len(clauses) <= 3 and " on " in clauses[-1] and item["program"] is None, item
     assert all(len(item["program"]["steps"]) >= 2 for item in drawn["pronoun_sequence"])
 
 
@@ -98,9 +107,10 @@ def test_the_generated_held_out_files_are_exactly_reproducible():
         return [json.loads(line) for line in (DATA / name).read_text(encoding="utf-8").splitlines()]
 
     assert read("scene_eval.jsonl") == generator.generate(650, seed=2024, split="eval")
-    for group, (n, seed) in HELD_OUT.items():
-        categories = tuple(c for c in GROUPS[group] if c not in generator.CATEGORIES)
-        assert read(f"scene_{group}_eval.jsonl") == generate(n, seed, "eval", categories), group
+    for name in HELD_OUT_SPLITS:
+        assert read(name) == held_out_split(name), name
+    held_out = {category for _, _, categories in HELD_OUT_SPLITS.values() for category in categories}
+    assert held_out | set(generator.CATEGORIES) | set(GROUPS["languagetable"]) == set(CATEGORIES)  # each has a file
 
 
 def test_the_hand_written_do_or_nothing_set_loads_over_its_own_objects():

@@ -51,6 +51,18 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "languagetable": tuple(languagetable.BUILDERS),
 }
 CATEGORIES = tuple(BUILDERS)
+# The held-out files in data/ (eval split, never trained on): file -> (items, seed, categories). A category added
+# later gets a file of its own, so that the figures measured on these stay comparable.
+HELD_OUT_SPLITS: dict[str, tuple[int, int, tuple[str, ...]]] = {
+    "scene_goals_eval.jsonl": (300, 11, ("correction", "elliptical_correction", "same_mover", "pronoun_sequence",
+                                         "inverted_clause", "inverted_viewpoint", "inverted_in_sequence", "stack")),
+    "scene_references_eval.jsonl": (100, 12, ("colour_one", "comparative_pick")),
+    "scene_guards_eval.jsonl": (250, 13, ("guarded_direct", "guard_contrast", "guarded_inverted", "guarded_sequence",
+                                          "guarded_mover")),
+    "scene_refusals_eval.jsonl": (280, 14, ("retraction", "goal_question", "hypothetical", "negated_request",
+                                            "dictated_answer", "several_movers", "too_many_steps")),
+    "scene_stacking_eval.jsonl": (120, 15, ("stack_in_sequence",)),
+}
 
 
 def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] | None = None) -> list[dict]:
@@ -59,4 +71,10 @@ def generate(n: int, seed: int, split: str = "bank", categories: Iterable[str] |
     return g.generate(n, seed, split, categories, builders=BUILDERS)
 
 
-__all__ = ["BUILDERS", "CATEGORIES", "GROUPS", "generate"]
+def held_out_split(name: str) -> list[dict]:
+    """The items of the held-out file ``name`` (:data:`HELD_OUT_SPLITS`), as data/ holds them."""
+    n, seed, categories = HELD_OUT_SPLITS[name]
+    return generate(n, seed, "eval", categories)
+
+
+__all__ = ["BUILDERS", "CATEGORIES", "GROUPS", "HELD_OUT_SPLITS", "generate", "held_out_split"]
