@@ -98,12 +98,14 @@ def train_run(config: RunConfig, folder: Path, evaluator: Evaluator, manifest: d
         if rows and rows[-1]["step"] >= steps[-1]:
             return rows
         import torch
+        from stable_baselines3.common.logger import Logger
 
         torch.set_num_threads(1)
         vec_env = training_env(config.algorithm, config.env, config.delta_max)
         model = _resume(config, folder, rows[-1], vec_env) if rows else build_model(
             config.algorithm, vec_env, config.seed, config.budget)
         model.goal_task = {"env": config.env, "delta_max": config.delta_max, "algorithm": config.algorithm}
+        model.set_logger(Logger(None, []))  # no log: SB3's default makes an empty /tmp/SB3-<time> folder per learn()
         cpu_s = rows[-1]["cpu_s"] if rows else 0.0
         for target in steps:
             if target <= model.num_timesteps:

@@ -23,8 +23,9 @@ per choice (first tokens that coincide, or ``score_mode="sum"`` with longer choi
 from __future__ import annotations
 
 from collections.abc import Sequence
+from contextlib import AbstractContextManager
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -32,10 +33,21 @@ from nesyctl.llm.base import Response, ScoringSession, longest_common_prefix
 from nesyctl.llm.llamacpp_head import OutputCut, OutputRows
 from nesyctl.llm.llamacpp_scoring import MAIN_SEQUENCE, split_choices
 
-if TYPE_CHECKING:
-    from nesyctl.llm.llamacpp import LlamaCppBackend
-
 CHECK_TOKENS = 16  # the first prompt's most likely next tokens, whose logits the model's check compares
+
+
+class SessionHost(Protocol):
+    """What a session needs of its backend (:class:`nesyctl.llm.llamacpp.LlamaCppBackend`)."""
+
+    path: Path
+    loaded: Any  # the model's process-wide warm instance: llm, lock, n_ctx, incremental
+    options: Any  # LlamaCppOptions
+
+    def timer(self) -> AbstractContextManager[dict[str, float]]: ...
+
+    def _tokenize(self, text: str) -> list[int]: ...
+
+    def _check_fits(self, needed: int) -> None: ...
 
 
 class IncrementalScorer:
@@ -146,7 +158,7 @@ class IncrementalScorer:
 class LlamaCppScoringSession(ScoringSession):
     """A prompt and the words appended to it, scored in the model's :class:`IncrementalScorer`."""
 
-    def __init__(self, backend: LlamaCppBackend, prompt: str, prompt_tokens: list[int]) -> None:
+    def __init__(self, backend: SessionHost, prompt: str, prompt_tokens: list[int]) -> None:
         self.backend = backend
         self.scorer: IncrementalScorer = backend.loaded.incremental
         self.text, self.tokens = prompt, list(prompt_tokens)
@@ -195,7 +207,7 @@ class LlamaCppScoringSession(ScoringSession):
         return self._first_joins[text]
 
 
-def open_session(backend: LlamaCppBackend, prompt: str, llama_cpp: Any) -> LlamaCppScoringSession | None:
+def open_session(backend: SessionHost, prompt: str, llama_cpp: Any) -> LlamaCppScoringSession | None:
     """A session for ``prompt`` on ``backend``'s model, its scorer made on first use; None where llama.cpp cannot
     make the second context (then the caller scores through ``execute``, as without sessions)."""
     loaded = backend.loaded
