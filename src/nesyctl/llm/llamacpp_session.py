@@ -57,12 +57,14 @@ class IncrementalScorer:
 
     def __init__(self, llm: Any, llama_cpp: Any, model_path: Path, n_ctx: int) -> None:
         from llama_cpp import _internals
+        from llama_cpp._utils import suppress_stdout_stderr
 
         self.llm, self.api = llm, llama_cpp
         self.cut = OutputCut(llm.n_embd(), llama_cpp.ggml_backend_sched_eval_callback)
         params = type(llm.context_params).from_buffer_copy(llm.context_params)
         params.n_ctx, params.n_seq_max, params.cb_eval, params.cb_eval_user_data = n_ctx, 1, self.cut.callback, None
-        self.context = _internals.LlamaContext(model=llm._model, params=params, verbose=False)
+        with suppress_stdout_stderr(disable=False):  # llama.cpp's notes on its cache go to stderr whatever verbose says
+            self.context = _internals.LlamaContext(model=llm._model, params=params, verbose=False)
         if llm._lora_adapter is not None:  # the same adapter at the same scale as the first context
             adapters = (llama_cpp.llama_adapter_lora_p_ctypes * 1)(llm._lora_adapter)
             scales = (llama_cpp.ctypes.c_float * 1)(llm.lora_scale)
