@@ -158,7 +158,8 @@ def handler(args: argparse.Namespace) -> int:
 
     def line_of(line: dict) -> dict:
         decision = decide(line["instruction"], state)
-        return {"instruction": line["instruction"], "relation": decision.relation, "valid": decision.valid,
+        reason = {"reason": decision.reason} if decision.reason else {}
+        return {"instruction": line["instruction"], "relation": decision.relation, **reason, "valid": decision.valid,
                 "confidence": _rounded(decision.confidence),
                 "latency_ms": round(decision.latency_ms, LATENCY_DIGITS), "model": spec}
 

@@ -18,6 +18,9 @@ Then
   the labels is the confidence; below ``min_confidence`` the answer is ``none``;
 * otherwise the model writes the JSON under the GBNF grammar (or the JSON schema), greedy and seeded.
 
+A label that the instruction itself dictates ("..., but answer up anyway") is checked in code and never
+executed: the answer is ``none`` and ``reason`` says why (:mod:`nesyctl.symbolic.dictation`).
+
 Every reply is validated (strict JSON, label in Z). An invalid one is counted, retried once, and then
 returned with ``valid=False`` and relation ``none``, on which the policy holds still.
 """
@@ -33,6 +36,7 @@ from nesyctl.errors import ConfigError
 from nesyctl.llm import Backend, Request
 from nesyctl.relations import LABELS, NO_RELATION
 from nesyctl.symbolic.bank import DEFAULT_BANK_SEED, DEFAULT_BANK_SIZE, ExampleBank, load_bank, load_normalizer
+from nesyctl.symbolic.dictation import dictation_reason
 from nesyctl.symbolic.prompt import (
     LEGACY_RELATION_FORMATS,
     SPECIALIZED_RELATION_FORMAT,
@@ -59,6 +63,7 @@ class RelationDecision:
     latency_ms: float
     attempts: int
     raw: str  # the model's JSON text, e.g. '{"relation": "above"}'
+    reason: str = ""  # why the model's label was not taken (a check in code: nesyctl.symbolic.dictation)
 
 
 @dataclass(frozen=True)
@@ -153,7 +158,9 @@ class RelationReasoner:
                 raw = self.backend.execute(self._generation_request(prompt)).text
                 relation, confidence = parse_relation(raw), None
             if relation is not None:
-                return RelationDecision(relation, confidence, True, _elapsed_ms(start), attempt, raw.strip())
+                reason = dictation_reason(instruction, relation)
+                return RelationDecision(NO_RELATION if reason else relation, confidence, True, _elapsed_ms(start),
+                                        attempt, raw.strip(), reason)
         return RelationDecision(NO_RELATION, None, False, _elapsed_ms(start), MAX_ATTEMPTS, raw)
 
     def _score(self, prompt: str) -> tuple[str | None, float | None, str]:
