@@ -2,15 +2,16 @@
 and how fast MuJoCo runs here.
 
     nice -n 19 python benchmarks/bench_arm.py [--dl-episodes 200] [--llm-episodes 20] [--pixels-episodes 20]
-        [--model M] [--checkpoint PATH] [--expert] [--only dl,llm+dl,llm,pixels,speed] [--json OUT.json]
+        [--model M] [--lora FILE.gguf] [--checkpoint PATH] [--expert] [--only dl,llm+dl,llm,pixels,speed]
+        [--families pair,...] [--phrasings canonical,varied] [--json OUT.json]
 
 Prints figures, asserts nothing:
 
 1. DL-only (oracle program, the learned controller; ``--expert``: the scripted expert it imitates) on
    ``--dl-episodes`` seeded episodes per family: success rate (Wilson 95 %), failure causes (missed grasp,
    drop, collision, timeout), the share that knocked an object off the table, mean env steps and wall time;
-2. LLM+DL and LLM-only with ``--model`` (default: the embedded default) on ``--llm-episodes`` per family,
-   canonical and varied generated instructions;
+2. LLM+DL and LLM-only with ``--model`` (default: the embedded default; ``--lora``: another program adapter
+   for it) on ``--llm-episodes`` per family, canonical and varied generated instructions;
 3. DL-only from the top camera (``--obs pixels``) on ``--pixels-episodes`` per family: success against the
    true state's, and the camera's mean position error;
 4. speed: env steps per second and the real-time factor with the scripted expert (no rendering), a one-step
@@ -53,9 +54,10 @@ def _line(label: str, family: str, s: dict) -> str:
             f"{s['mean_reading_error_mm']:.2f} mm")
 
 
-def _block(label: str, env, policy, count: int, phrasing: str | None, results: dict) -> None:
+def _block(label: str, env, policy, count: int, phrasing: str | None, results: dict,
+           families: tuple[str, ...] = FAMILIES) -> None:
     everything = []
-    for family in FAMILIES:
+    for family in families:
         rows = _episodes(env, policy, family, count, phrasing)
         everything += rows
         results.setdefault(label, {})[family] = summary = summarize_arm(rows)
@@ -98,31 +100,39 @@ def main() -> None:
     parser.add_argument("--llm-episodes", type=int, default=20)
     parser.add_argument("--pixels-episodes", type=int, default=20)
     parser.add_argument("--model", default=None)
+    parser.add_argument("--lora", default=None, help="program adapter for --model (default: the shipped one)")
     parser.add_argument("--checkpoint", default=None)
     parser.add_argument("--expert", action="store_true", help="DL-only with the scripted expert instead")
     parser.add_argument("--only", default="dl,llm+dl,llm,pixels,speed")
+    parser.add_argument("--families", default=",".join(FAMILIES), help="comma-separated (default: all)")
+    parser.add_argument("--phrasings", default="canonical,varied", help="of the language-model methods")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     parts, results = set(args.only.split(",")), {}
+    families = tuple(args.families.split(","))
+    unknown = sorted(set(families) - set(FAMILIES))
+    if unknown:
+        parser.error(f"unknown families {unknown}; choose from {', '.join(FAMILIES)}")
     needs_dl = bool(parts & {"dl", "pixels"})
     dl = ArmDLPolicy(None) if args.expert or not needs_dl else make_arm_policy("dl", checkpoint=args.checkpoint)
     label = "expert" if args.expert else "DL-only"
     if "dl" in parts:
         env = make_arm_env()
-        _block(label, env, dl, args.dl_episodes, None, results)
+        _block(label, env, dl, args.dl_episodes, None, results, families)
         env.close()
     for method in ("llm+dl", "llm"):
         if method in parts:
-            policy = make_arm_policy(method, model=args.model, checkpoint=args.checkpoint)
+            policy = make_arm_policy(method, model=args.model, checkpoint=args.checkpoint,
+                                     model_options={"lora_path": args.lora} if args.lora else None)
             env = make_arm_env()
-            for phrasing in ("canonical", "varied"):
-                _block(f"{method} {phrasing}", env, policy, args.llm_episodes, phrasing, results)
+            for phrasing in args.phrasings.split(","):
+                _block(f"{method} {phrasing}", env, policy, args.llm_episodes, phrasing, results, families)
             env.close()
     if "pixels" in parts:
         from nesyctl.arm.pixels import ArmPixelsObservation
 
         env = ArmPixelsObservation(make_arm_env())
-        _block(f"{label} pixels", env, dl, args.pixels_episodes, None, results)
+        _block(f"{label} pixels", env, dl, args.pixels_episodes, None, results, families)
         env.close()
     if "speed" in parts:
         _speed(results)
