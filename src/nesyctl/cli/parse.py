@@ -3,7 +3,8 @@
 Prints what the symbolic layer reads from each instruction, one JSON line per instruction.
 
 Relation instructions (the paper's task) are read against a state, --state X_R Y_R X_B Y_B (default: red at
-(370, 430), blue at (400, 400)). Each line has instruction, relation, valid, confidence, latency_ms and model.
+(370, 430), blue at (400, 400)). Each line has instruction, relation (with reason when a check in code refused
+the model's label), valid, confidence, latency_ms and model.
 
 Scene instructions are read over a scene: --scene SCENE.json, a file {"objects": [{"id", "color", "shape",
 "x", "y"}, ...]}, or a "scene" field on the lines of FILE (--scene applies to every line of FILE that has

@@ -49,7 +49,7 @@ GEMMA3_270M_NESY = EmbeddedModel(
 EMBEDDED_MODELS = {model.name: model for model in (GEMMA3_270M_NESY, SMOLLM2, GEMMA3_270M)}
 DEFAULT_MODEL = GEMMA3_270M_NESY.name  # the embedded default: Gemma 3 270M with nesyctl's relation adapter (README)
 ADAPTER_DIR = Path(__file__).parent / "adapters"
-ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "8f5f23f22c63d6e31fa8ac92d37cc4d884a5a44dd868e25b83e4e29300692fb9",
+ADAPTER_SHA256 = {"gemma3-270m-nesy.gguf": "7cf93e4813543c0113b439609d787a8937ab665da9f7d4da3c61d26677555f5c",
                   "gemma3-270m-nesy-program.gguf": "f6eefa89e2c4b067fdd9b9267670e22e25934746f206e426c6c18359d748ce5b"}
 
 SMOLLM2_FILE = "SmolLM2-135M-Instruct.Q4_1.gguf"
