@@ -16,9 +16,8 @@ from nesyctl.arm.program import STACK, ArmProgram
 from nesyctl.errors import ConfigError
 from nesyctl.language.sampling import Draw, capitalize
 from nesyctl.scenes.language import vocabulary as vocab
-from nesyctl.scenes.language.generator import PLAIN_FORMS, verbalize
-from nesyctl.scenes.language.referring import refer
-from nesyctl.scenes.language.stacking import STACKINGS
+from nesyctl.scenes.language.generator import verbalize
+from nesyctl.scenes.language.stacking import STACKINGS, stack_clause
 from nesyctl.scenes.program import Program
 from nesyctl.scenes.scene import Scene
 
@@ -40,9 +39,7 @@ def instruction(scene: Scene, program: ArmProgram, seed: int = 0, style: str = "
         elif style == "canonical":
             clause = STACKINGS.shared[0].format(obj=_full(scene, step.move), ref=_full(scene, step.target))
         else:
-            obj, _ = refer(draw, scene, scene.index(step.move), tuple(PLAIN_FORMS), PLAIN_FORMS)
-            ref, _ = refer(draw, scene, scene.index(step.target), ("full", "color", "shape"))
-            clause = draw.pick(STACKINGS).format(obj=obj, ref=ref)
+            clause = stack_clause(draw, scene, step.move, step.target)[0]
         clauses.append(clause.rstrip(".?"))
     text = clauses[0]
     for clause in clauses[1:]:

@@ -33,6 +33,15 @@ LAST_JOINS = _pool(", and finally |. Finally, |, then |; last, |, and then |. Af
                    ", and lastly |. To finish, ")
 
 
+def append_clause(draw: Draw, text: str, clause: str, index: int, count: int, joins=JOINS) -> str:
+    """``text`` with clause ``index`` of ``count`` joined on: the first as it is, a last one of three by
+    :data:`LAST_JOINS`, any other by ``joins`` (the clause's final ``.?`` dropped, its first letter lowered)."""
+    clause = clause.rstrip(".?")
+    if index:
+        clause = draw.pick(LAST_JOINS if index == count - 1 and index > 1 else joins) + clause[0].lower() + clause[1:]
+    return text + clause
+
+
 def _second_step(draw: Draw, step: Step) -> Step:
     """A shift or a region for the same mover, different from where its first step put it."""
     if step.relation == IN_REGION or draw.chance(0.7):
@@ -73,11 +82,7 @@ def pronoun_sequence(draw: Draw) -> tuple[g.BuiltItem, Scene]:
             target_words = ("it", parsed[-1].move)
         clause, step_parse = g.step_clause(draw, scene, step, g.PLAIN_FORMS, mover_words=mover_words,
                                            target_words=target_words)
-        clause = clause.rstrip(".?")
-        if index:
-            joins = LAST_JOINS if index == len(steps) - 1 and index > 1 else JOINS
-            clause = draw.pick(joins) + clause[0].lower() + clause[1:]
-        text += clause
+        text = append_clause(draw, text, clause, index, len(steps))
         parsed.append(step_parse)
     return g.BuiltItem(text, ParsedProgram(tuple(parsed)), Program(steps=tuple(steps))), scene
 

@@ -21,7 +21,7 @@ from nesyctl.scenes import constants as c
 from nesyctl.scenes.language import generator as g
 from nesyctl.scenes.language import vocabulary as vocab
 from nesyctl.scenes.language.referring import refer
-from nesyctl.scenes.language.sequences import LAST_JOINS
+from nesyctl.scenes.language.sequences import append_clause
 from nesyctl.scenes.parse import ParsedProgram, ParsedStep
 from nesyctl.scenes.program import STACK
 from nesyctl.scenes.scene import Scene
@@ -37,15 +37,14 @@ STACKINGS = _pool(
 def stack(draw: Draw) -> tuple[g.BuiltItem, Scene]:
     task = g.draw_task(draw, "next_to")
     scene, step = task.scene, task.program.steps[0]
-    obj, mover = refer(draw, scene, scene.index(step.move), tuple(g.PLAIN_FORMS), g.PLAIN_FORMS)
-    ref, target = refer(draw, scene, scene.index(step.target), ("full", "color", "shape"))
-    text = draw.pick(STACKINGS).format(obj=obj, ref=ref)
-    return g.BuiltItem(text, ParsedProgram((ParsedStep(mover, STACK, target),)), None, "unsupported"), scene
+    text, parsed = stack_clause(draw, scene, step.move, step.target)
+    return g.BuiltItem(text, ParsedProgram((parsed,)), None, "unsupported"), scene
 
 
-def _stack_clause(draw: Draw, scene: Scene, mover_id: str, target_id: str,
-                  previous: tuple[str, ParsedStep] | None) -> tuple[str, ParsedStep]:
-    """A stacking clause; its target is "it" when it is the step before's mover (``previous``: its id, parse)."""
+def stack_clause(draw: Draw, scene: Scene, mover_id: str, target_id: str,
+                 previous: tuple[str, ParsedStep] | None = None) -> tuple[str, ParsedStep]:
+    """A stacking clause ("Stack the red cube on the blue star") and its parsed step; its target is "it" when it
+    is the step before's mover (``previous``: that mover's id and parsed step)."""
     obj, mover = refer(draw, scene, scene.index(mover_id), tuple(g.PLAIN_FORMS), g.PLAIN_FORMS)
     if previous is not None and target_id == previous[0]:
         ref, target = "it", previous[1].move
@@ -77,14 +76,10 @@ def stack_in_sequence(draw: Draw) -> tuple[g.BuiltItem, Scene]:
     for index, mover in enumerate(movers):
         previous = (movers[index - 1], parsed[-1]) if index else None
         if index in stacks:
-            clause, step_parse = _stack_clause(draw, scene, mover, stacks[index], previous)
+            clause, step_parse = stack_clause(draw, scene, mover, stacks[index], previous)
         else:
             clause, step_parse = g.step_clause(draw, scene, steps[index], g.PLAIN_FORMS)
-        clause = clause.rstrip(".?")
-        if index:
-            joins = LAST_JOINS if index == last and index > 1 else vocab.SEQUENCE_JOINS
-            clause = draw.pick(joins) + clause[0].lower() + clause[1:]
-        text += clause
+        text = append_clause(draw, text, clause, index, len(movers), vocab.SEQUENCE_JOINS)
         parsed.append(step_parse)
     return g.BuiltItem(text[0].upper() + text[1:], ParsedProgram(tuple(parsed)), None, "unsupported"), scene
 
