@@ -91,6 +91,23 @@ def test_the_checks_in_code_refuse_what_the_refusal_categories_teach(drawn):
         assert all(caught), category
 
 
+def test_a_stacking_verb_moves_nothing_on_the_board_and_is_left_to_the_model_in_the_arm_world(drawn):
+    from nesyctl.arm.program import ArmProgram
+
+    items = drawn["stack"] + drawn["stack_in_sequence"]
+    board = [safeguards.review(item["instruction"], parse_scene(item["scene"]), None, "")[2] for item in items]
+    assert board.count("unsupported_stack") >= 0.4 * len(items)  # "put X onto Y" is left to the model
+    for item in items:
+        scene = parse_scene(item["scene"])
+        gold = ground(parse_text(item["parse"], 3), scene, ArmProgram)[0]
+        assert safeguards.review(item["instruction"], scene, gold, "", ArmProgram.relations)[0] == gold, item
+    scene = parse_scene(json.loads((DATA / "example_scene.json").read_text()))
+    star = parse_program({"steps": [{"move": "red_star", "relation": "in", "target": "bottom_right"}]})
+    for negated in ("Don't stack anything; just move the star to the bottom right.",
+                    "Without stacking, move the star to the bottom right"):
+        assert safeguards.review(negated, scene, star, "")[0] == star
+
+
 def test_a_guard_is_read_in_code_and_the_guarded_object_is_never_a_mover(drawn):
     for category in ("guarded_direct", "guarded_sequence", "guard_contrast"):
         seen = 0

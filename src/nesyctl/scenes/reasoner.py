@@ -134,7 +134,8 @@ class ProgramReasoner:
             except ParseSyntaxError:
                 continue
             program, reason = ground(parsed, scene, self.program_type)
-            program, reason, check = safeguards.review(instruction, scene, program, reason)
+            program, reason, check = safeguards.review(instruction, scene, program, reason,
+                                                       self.program_type.relations)
             return ProgramDecision(program, reason, parsed.text(), True, confidence, _ms(start), attempts, check)
         return ProgramDecision(None, f"the model's output was not a program: {text[:80]!r}", text, False, None,
                                _ms(start), attempts)

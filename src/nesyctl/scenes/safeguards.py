@@ -13,6 +13,9 @@ reading the goal, so a model's slip can never turn into the move it was told not
 * **No goal clause is lost.** Each sequence marker ("then", "after that", "once that's done", "finally", "but also",
   ...) starts a clause; a program with fewer steps than clauses, or an instruction with more clauses than a
   program holds, moves nothing.
+* **What the world cannot do is not done another way.** A stacking verb ("stack", "pile", "so it stacks") in a
+  world that cannot stack (the board) moves nothing, rather than leaving the model to put the piece beside or
+  above its target instead.
 
 A refusal names the check, so the user can rephrase. None of this reads which goal the words state: that is
 the model's work.
@@ -28,7 +31,7 @@ from nesyctl.scenes.grounding import TIE_PX
 from nesyctl.scenes.language import vocabulary as vocab
 from nesyctl.scenes.language.referring import matching, pick_measure
 from nesyctl.scenes.parse import ANY, BLOCK, MOVE, ParseSyntaxError, slots
-from nesyctl.scenes.program import Program
+from nesyctl.scenes.program import RELATIONS, STACK, Program
 from nesyctl.scenes.scene import COLORS, Scene
 
 _TYPOGRAPHY = str.maketrans({"\u2019": "'", "\u2018": "'", "\u201c": '"', "\u201d": '"', "\u2014": " - ",
@@ -72,6 +75,8 @@ _DETERMINERS = {"the", "both", "all", "that", "this", "these", "those", "only", 
 _EMBEDDING = {"from", "to", "of", "than", "nearest", "closest", "farthest", "furthest", "near", "by", "beside",
               "next", "at", "on", "in", "under", "below", "above", "with"}  # a noun phrase inside a longer one
 _CONJUNCTIONS = {"and", "but", "while", "though", "so", "yet", "also"}
+_STACKING = re.compile(r"\b(?:stack|stacks|stacked|stacking|pile|piles|piled|piling)\b")
+_NEGATED = re.compile(r"\b(?:don't|do not|dont|never|not|no|without|avoid|nothing)(?: \w+){0,2} $")  # "don't stack"
 # --- goal clauses ------------------------------------------------------------------------------------------------
 _CLAUSE_MARKERS = re.compile(
     r"\bthen\b|\bbut also\b|\bafter that\b|\bafterwards\b|\bafter which\b"
@@ -234,12 +239,15 @@ def goal_clauses(instruction: str) -> int:
     return clauses
 
 
-CHECKS = ("dictated_answer", "several_movers", "too_many_clauses", "guarded_mover", "lost_clause")
+CHECKS = ("dictated_answer", "several_movers", "too_many_clauses", "unsupported_stack", "guarded_mover",
+          "lost_clause")
 
 
-def review(instruction: str, scene: Scene, program: Program | None, reason: str) -> tuple[Program | None, str, str]:
+def review(instruction: str, scene: Scene, program: Program | None, reason: str,
+           relations: tuple[str, ...] = RELATIONS) -> tuple[Program | None, str, str]:
     """(program, reason, check): the program the model's answer grounded to, or None with the reason and the
-    name of the check (one of :data:`CHECKS`) that refused it; check is '' when none did."""
+    name of the check (one of :data:`CHECKS`) that refused it; check is '' when none did. ``relations``: what
+    the world executes (the board's by default; the arm world's include ``on``)."""
     text = _text(instruction)
     dictation = dictated(instruction)
     if dictation is not None:
@@ -253,14 +261,18 @@ def review(instruction: str, scene: Scene, program: Program | None, reason: str)
     if clauses > c.MAX_PROGRAM_STEPS:
         return None, (f"the instruction has {clauses} goal clauses; a program holds at most "
                       f"{c.MAX_PROGRAM_STEPS} steps, so nothing moves: split it into several instructions"), CHECKS[2]
+    stacking = next((m for m in _STACKING.finditer(text) if not _NEGATED.search(text[:m.start()])), None)
+    if stacking and STACK not in relations:
+        return None, (f"the instruction asks to stack one object on another ({stacking.group(0)!r}); this world "
+                      "cannot stack, so nothing moves: say where beside the object it should go"), CHECKS[3]
     if program is None:
         return None, reason, ""
     protected = guarded(instruction, scene)
     for number, step in enumerate(program.steps, start=1):
         if step.move in protected:
             return None, (f"step {number} would move {step.move}, which the instruction guards "
-                          f"({protected[step.move]!r}); nothing moves"), CHECKS[3]
+                          f"({protected[step.move]!r}); nothing moves"), CHECKS[4]
     if len(program.steps) < clauses:
         return None, (f"the instruction has {clauses} goal clauses but the program only {len(program.steps)} "
-                      "step(s): a clause would be lost, so nothing moves"), CHECKS[4]
+                      "step(s): a clause would be lost, so nothing moves"), CHECKS[5]
     return program, reason, ""
