@@ -60,8 +60,9 @@ def test_the_camera_finds_every_object_within_a_few_millimetres():
 
 def test_the_camera_keeps_track_of_what_the_hand_carries_and_lets_go():
     # Sequences from pixels: each mover is hidden under the hand while carried and just after it is let go;
-    # its estimate follows the hand only while the fingers hold it and no opening was commanded (before that
-    # rule, seeds 0 and 2 ended in a drop and a missed grasp, 15 and 30 mm off).
+    # while the fingers hold it, it is at the grip site (before any such rule, seeds 0 and 2 ended in a drop and
+    # a missed grasp, 15 and 30 mm off; seed 0 also failed while the controller rose before the fingers let go,
+    # lifting the piece again where the camera cannot see it).
     environment = ArmPixelsObservation(gym.make(ARM_ENV_ID))
     try:
         for seed in (0, 2):

@@ -109,7 +109,17 @@ def test_place_points_keep_the_fingers_clear_or_say_none():
     assert np.linalg.norm(point - [400.0, 400.0]) <= 110.0 - c.PLACE_INSET_PX + 1e-6
     crowded = np.array([[400.0, 400.0], [400.0, 490.0], [400.0, 310.0]])
     assert place_point("next_to", np.array([100.0, 100.0]), np.array([400.0, 400.0]), crowded) is None
-    assert place_point("on", np.array([100.0, 100.0]), np.array([400.0, 400.0]), np.array([[420.0, 410.0]])) is None
+    assert place_point("on", np.array([100.0, 100.0]), np.array([400.0, 400.0]), np.array([[420.0, 410.0]]),
+                       "cube") is None
+
+
+def test_a_stack_rests_on_the_footprint_not_over_the_moons_hollow():
+    mover, anchor, nobody = np.array([100.0, 100.0]), np.array([400.0, 400.0]), np.zeros((0, 2))
+    assert np.allclose(place_point("on", mover, anchor, nobody, "cube"), anchor)
+    on_moon = place_point("on", mover, anchor, nobody, "moon")
+    assert on_moon[0] == pytest.approx(400.0) and 10.0 < on_moon[1] - 400.0 < 12.0  # 5.5 mm to the near side
+    with pytest.raises(ValueError, match="target_shape"):
+        place_point("on", mover, anchor, nobody)
 
 
 def test_nominal_run_refuses_stacking_on_a_stack():

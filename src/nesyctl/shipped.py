@@ -106,7 +106,7 @@ def parts() -> tuple[ShippedPart, ...]:
         ShippedPart("scene controller", "scenes/controller.npz",
                     "c766ba1d477fe613419b4034ab9c67319c2e51475cd4ed7fece221630932e375", _scene_controller),
         ShippedPart("arm controller", "arm/controller.npz",
-                    "1eb5845e16e2feaa210712b9c7d871876a4f49c4a6e4026efdc540ff1f902cdb", _arm_controller),
+                    "9fde4e3cb5d48b94b52c6bd0526cc48b786f768fa82c23397e975c88855ab170", _arm_controller),
         ShippedPart("relation normalizer", "symbolic/data/normalizer.json",
                     "06831488cc1e5cc25c3bd1a27ea51e4cbdff24b33f1a9489bd13bd077568b250", _normalizer),
         ShippedPart("scene normalizer", "scenes/language/data/normalizer.json",

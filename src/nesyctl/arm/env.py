@@ -186,7 +186,8 @@ class ArmTableEnv(gym.Env):
             return
         step, mover, target = executor.step, executor.movers[executor.active], executor.targets[executor.active]
         keep = [k for k in range(len(positions)) if k != mover and not (step.relation == "on" and k == target)]
-        point = place_point(step.relation, positions[mover], executor.anchor(positions), positions[keep, :2])
+        point = place_point(step.relation, positions[mover], executor.anchor(positions), positions[keep, :2],
+                            self.scene.objects[target].shape if target is not None else None)
         height = positions[target, 2] + c.OBJECT_HEIGHT_M * c.PX_PER_M if step.relation == "on" else (
             c.OBJECT_HEIGHT_M * c.PX_PER_M / 2)
         self._place = np.zeros(3) if point is None else np.append(from_board(point), height / c.PX_PER_M)

@@ -10,7 +10,8 @@ moved object's centre; ``place`` where its centre goes.
    width and no longer closing): lift it straight up to the carrying height, carry it above the place point
    (the horizontal speed grows as it nears that height), lower it as it comes over the place point, and once it
    rests there open the fingers a little at a time.
-2. *Not holding* it, and it rests on its place point: open the fingers and rise clear (the step is done).
+2. *Not holding* it, and it rests on its place point: open the fingers, and once they have let go of it
+   (``LET_GO_M``) rise clear (the step is done); rising sooner lifts it back up in the fingers.
 3. Otherwise go and grasp it: away from it, rise to the travel height before moving across; above it, descend
    to the grasp height once the fingers are open (opened just wider than an object); there, close. Fingers
    shut on nothing open again and rise.
@@ -32,6 +33,7 @@ CARRY_LIFT_M = 0.035  # a held object's bottom is carried this far above the tal
 OPEN_M = 0.018  # fingers opened for a grasp: faces 19 mm from the centre, 7 mm wider than the widest object
 HELD_OPENING_M = 0.0138  # fingers closed this far (or less) around the mover, and stopped: it is held (the
 #                          fingers stop at 9.5-12.5 mm on the objects; 0.6 mm of blend below this)
+LET_GO_M = 0.015  # fingers opened this far have let go: contacts end at 10.9-14.3 mm (55 releases measured)
 STALLED_M_S = 0.01  # fingers closing slower than this have met the object (free, they close at ~4 cm/s)
 EMPTY_OPENING_M = 0.006  # closed this far: the fingers shut on nothing
 SQUEEZE = -0.004  # the closing command: each finger's target 4 mm inside the object (a learned copy that
@@ -90,7 +92,8 @@ def _fetching(site, opening, rate, mover, place) -> np.ndarray:
     action[:, 3] = at_grasp * SQUEEZE + (1 - at_grasp) * np.clip(OPEN_M - opening, -FINGER_RATE_M, FINGER_RATE_M)
     done = (over_place < ALIGN_M) & (np.abs(mover[:, 2] - place[:, 2]) < PLACED_M)
     action[done, :2] = 0.0
-    action[done, 2] = _toward(np.full(done.sum(), TRAVEL_Z_M), site[done, 2])
+    let_go = _ramp(opening[done], LET_GO_M - 0.001, LET_GO_M)  # rise only once the fingers have let go
+    action[done, 2] = _toward(np.full(done.sum(), TRAVEL_Z_M), site[done, 2]) * let_go
     action[done, 3] = np.clip(OPEN_M - opening[done], -FINGER_RATE_M, FINGER_RATE_M)
     return action
 

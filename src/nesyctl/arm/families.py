@@ -88,8 +88,9 @@ def nominal_run(scene: Scene, program: ArmProgram, gripper_px: np.ndarray | None
         if stacking and (target in below or target in below.values()):
             return infeasible("a stack's target must rest on the table with nothing on it")
         anchor = executor.anchor(positions, index)
-        point = place_point(step.relation, positions[mover], anchor, others_of(positions, mover,
-                                                                               target if stacking else None))
+        point = place_point(step.relation, positions[mover], anchor,
+                            others_of(positions, mover, target if stacking else None),
+                            scene.objects[target].shape if target is not None else None)
         if point is None:
             return infeasible("no free place point in its goal region")
         points.append(point)

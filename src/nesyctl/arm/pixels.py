@@ -7,10 +7,11 @@ other worlds' sensor wrappers do). The gripper's own state is proprioception and
 
 What the camera cannot see well is estimated, the way a robot keeps track of what it holds: the view of
 anything within ``OCCLUSION_RADIUS_M`` of the grip site (horizontally) is not trusted (the hand hides part of
-it, and what shows between the fingers lies lower than its top); an object the fingers hold (its last
-estimate in the hand, the fingers closed to an object's width, and the last command not opening them) moves
-with the grip site; any other object not seen keeps its last estimate. At reset the arm is clear of the view,
-so every object is seen.
+it, and what shows between the fingers lies lower than its top). An object counts as held once the closing
+fingers stop on an object's width with its last estimate at the hand, and while they stay closed on it and
+are not told to open; it then lies between the fingers, at the grip site horizontally (measured on the true
+state: within 1 mm, 0.6 mm std), and rises and falls with the hand. Any other object not seen keeps its last
+estimate. At reset the arm is clear of the view, so every object is seen.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 from nesyctl.arm import constants as c
-from nesyctl.arm.expert import HELD_OPENING_M, RELEASE
+from nesyctl.arm.expert import EMPTY_OPENING_M, HELD_OPENING_M, RELEASE, STALLED_M_S
 from nesyctl.arm.perception import TablePerception
 from nesyctl.wrappers.base import copy_observation, with_true_state
 
@@ -39,13 +40,14 @@ class ArmPixelsObservation(gym.Wrapper):
         self._estimate = np.zeros((0, 3))
         self._hand: np.ndarray | None = None
         self._grip = 0.0  # the last gripper command (positive: opening; the policy's own, so known exactly)
+        self._held: int | None = None  # the object the fingers hold
         self.unseen_steps = 0  # steps on which some object was estimated rather than seen
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         observation, info = self.env.reset(seed=seed, options=options)
         self.perception = TablePerception(info["objects"], self.size)
         self._estimate = np.full((len(info["objects"]), 3), np.nan)
-        self._hand, self._grip, self.unseen_steps = None, 0.0, 0
+        self._hand, self._grip, self._held, self.unseen_steps = None, 0.0, None, 0
         return self._observe(observation), with_true_state(info, observation)
 
     def step(self, action):
@@ -61,10 +63,11 @@ class ArmPixelsObservation(gym.Wrapper):
         gripper = np.asarray(observation["gripper"], dtype=np.float64)
         hand = gripper[:3]
         held = np.zeros(len(seen), dtype=bool)
-        if self._hand is not None and gripper[3] < HELD_OPENING_M and self._grip < RELEASE / 2:
-            near = np.linalg.norm(self._estimate - self._hand, axis=1) < c.HAND_RADIUS_M
-            held = near & np.isfinite(self._estimate[:, 0])
-            self._estimate[held] += hand - self._hand  # carried along with the hand
+        self._held = self._holding(gripper)
+        if self._held is not None:
+            held[self._held] = True
+            self._estimate[self._held, :2] = hand[:2]  # between the fingers
+            self._estimate[self._held, 2] += hand[2] - self._hand[2]
         under_hand = np.linalg.norm(seen[:, :2] - hand[:2], axis=1) < OCCLUSION_RADIUS_M
         visible = np.isfinite(seen[:, 0]) & ~held & ~under_hand
         self._estimate[visible] = seen[visible]
@@ -75,3 +78,20 @@ class ArmPixelsObservation(gym.Wrapper):
         result = copy_observation(observation)
         result["positions"][: len(seen)] = self._estimate
         return result
+
+    def _holding(self, gripper: np.ndarray) -> int | None:
+        """The object the fingers hold now, if any: the one already held while the fingers stay closed on an
+        object's width and are not told to open, or, once the closing fingers stop there, the one whose estimate
+        lies at the hand."""
+        opening, rate = float(gripper[3]), float(gripper[4])
+        closed_on_something = EMPTY_OPENING_M < opening < HELD_OPENING_M and self._grip < RELEASE / 2
+        if self._hand is None or not closed_on_something:
+            return None
+        if self._held is not None:
+            return self._held
+        if abs(rate) >= STALLED_M_S:  # still closing: nothing is held yet
+            return None
+        distance = np.linalg.norm(self._estimate - self._hand, axis=1)
+        distance[~np.isfinite(distance)] = np.inf
+        nearest = int(np.argmin(distance))
+        return nearest if distance[nearest] < c.HAND_RADIUS_M else None

@@ -133,7 +133,8 @@ class ArmProgramPolicy(ArmPolicy):
             return cached[2]
         mover, target = executor.movers[index], executor.targets[index]
         keep = [k for k in range(len(board)) if k != mover and not (step.relation == STACK and k == target)]
-        point = place_point(step.relation, board[mover], anchor, board[keep, :2])
+        point = place_point(step.relation, board[mover], anchor, board[keep, :2],
+                            self.info["objects"][target]["shape"] if target is not None else None)
         if point is None:
             self._place = (index, anchor.copy(), None)
             return None

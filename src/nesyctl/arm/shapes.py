@@ -154,6 +154,16 @@ def prism_vertices(outline: np.ndarray, centre: bool) -> np.ndarray:
     return np.concatenate(rows)
 
 
+def footprint_centroid(shape: str) -> np.ndarray:
+    """(2,) the centroid of ``shape``'s footprint relative to its reference point, board axes, metres: where an
+    object stacked on it rests best (the moon's lies 5.5 mm to the near side, on the crescent; the others' at 0)."""
+    outline = footprint(shape)
+    x, y = outline[:, 0], outline[:, 1]
+    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+    centroid = np.array([np.sum((x + np.roll(x, -1)) * cross), np.sum((y + np.roll(y, -1)) * cross)])
+    return centroid / (3 * np.sum(cross))
+
+
 def footprint(shape: str) -> np.ndarray:
     """The outline seen from above in board axes (u right, v down), metres: for drawing and perception."""
     if shape == "cube":
