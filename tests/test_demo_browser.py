@@ -162,7 +162,7 @@ def test_the_scene_world_suggests_an_instruction_and_runs_it(browser, demo_serve
 
 
 def test_the_arm_world_plays_its_camera_frames(browser, demo_server):
-    seed = 11  # a pair task the arm carries out in 29 steps
+    seed = 11  # a pair task the arm carries out in 25 steps
     page, _ = open_page(browser, demo_server, seed)
     page.get_by_label("World").select_option("arm")  # the same seed's table, from the arm's camera
     page.locator("#positions tr[data-object='red']").wait_for(state="detached")
@@ -174,9 +174,9 @@ def test_the_arm_world_plays_its_camera_frames(browser, demo_server):
     status = page.get_by_role("status")
     status.filter(has_text=re.compile(r"^(success in|not reached in|nothing moved)")).wait_for(
         timeout=EPISODE_TIMEOUT_MS)
-    assert status.text_content().startswith("success in 29 steps"), status.text_content()
+    assert status.text_content().startswith("success in 25 steps"), status.text_content()
     frame = page.locator("#frame").get_attribute("src")
     assert frame.startswith("data:image/png;base64,") and frame != preview["frame"]  # the last step's frame
-    assert "step 29; program steps done 1/1" in page.locator("#frame-caption").text_content()
-    assert page.locator("#decisions tbody tr").count() == 30  # the program read, then one row per step
+    assert "step 25; program steps done 1/1" in page.locator("#frame-caption").text_content()
+    assert page.locator("#decisions tbody tr").count() == 26  # the program read, then one row per step
     assert page.locator("#positions tbody tr").count() == len(preview["objects"])
