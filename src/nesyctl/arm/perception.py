@@ -24,7 +24,7 @@ from skimage.measure import label, regionprops
 
 from nesyctl.arm import constants as c
 from nesyctl.arm.mjcf import CAMERA_FOVY_DEG, CAMERA_HEIGHT_M
-from nesyctl.arm.shapes import footprint, footprint_centroid
+from nesyctl.arm.shapes import footprint, footprint_area, footprint_centroid
 
 HUES = {"red": ((0.95, 1.0), (0.0, 0.04)), "yellow": ((0.09, 0.2),), "green": ((0.25, 0.45),),
         "blue": ((0.56, 0.7),)}
@@ -43,13 +43,12 @@ def _polygon_stats(shape: str, px_per_m: float = 4000.0) -> tuple[float, np.ndar
     from skimage.draw import polygon
 
     outline = footprint(shape)
-    x, y = outline[:, 0], outline[:, 1]
-    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
     pixels = (outline - outline.min(axis=0)) * px_per_m + 2
     mask = np.zeros((int(pixels[:, 1].max()) + 4, int(pixels[:, 0].max()) + 4), dtype=np.uint8)
     mask[polygon(pixels[:, 1], pixels[:, 0], mask.shape)] = 1
     region = regionprops(mask)[0]
-    return abs(area), footprint_centroid(shape), np.array([region.solidity, region.extent, region.eccentricity])
+    features = np.array([region.solidity, region.extent, region.eccentricity])
+    return footprint_area(shape), footprint_centroid(shape), features
 
 
 SHAPE_STATS = {shape: _polygon_stats(shape) for shape in ("cube", "star", "moon", "pentagon")}

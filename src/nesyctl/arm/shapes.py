@@ -154,14 +154,23 @@ def prism_vertices(outline: np.ndarray, centre: bool) -> np.ndarray:
     return np.concatenate(rows)
 
 
+def _shoelace(outline: np.ndarray) -> tuple[float, np.ndarray]:
+    """Signed area and centroid of a closed outline (the shoelace formula)."""
+    x, y = outline[:, 0], outline[:, 1]
+    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+    area = 0.5 * float(np.sum(cross))
+    return area, np.array([np.sum((x + np.roll(x, -1)) * cross), np.sum((y + np.roll(y, -1)) * cross)]) / (6 * area)
+
+
+def footprint_area(shape: str) -> float:
+    """The area of ``shape``'s footprint, m^2."""
+    return abs(_shoelace(footprint(shape))[0])
+
+
 def footprint_centroid(shape: str) -> np.ndarray:
     """(2,) the centroid of ``shape``'s footprint relative to its reference point, board axes, metres: where an
     object stacked on it rests best (the moon's lies 5.5 mm to the near side, on the crescent; the others' at 0)."""
-    outline = footprint(shape)
-    x, y = outline[:, 0], outline[:, 1]
-    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
-    centroid = np.array([np.sum((x + np.roll(x, -1)) * cross), np.sum((y + np.roll(y, -1)) * cross)])
-    return centroid / (3 * np.sum(cross))
+    return _shoelace(footprint(shape))[1]
 
 
 def footprint(shape: str) -> np.ndarray:
