@@ -12,7 +12,7 @@ from gymnasium import spaces
 from nesyctl.arm import constants as c
 from nesyctl.arm.families import FAMILIES, nominal_run, sample_task
 from nesyctl.arm.monitor import EpisodeMonitor
-from nesyctl.arm.place import place_point
+from nesyctl.arm.place import step_place
 from nesyctl.arm.predicates import ArmExecutor
 from nesyctl.arm.program import ArmProgram, parse_arm_program
 from nesyctl.arm.simulation import ArmSimulation
@@ -184,13 +184,10 @@ class ArmTableEnv(gym.Env):
         executor = self._executor
         if executor.done:
             return
-        step, mover, target = executor.step, executor.movers[executor.active], executor.targets[executor.active]
-        keep = [k for k in range(len(positions)) if k != mover and not (step.relation == "on" and k == target)]
-        point = place_point(step.relation, positions[mover], executor.anchor(positions), positions[keep, :2],
-                            self.scene.objects[target].shape if target is not None else None)
-        height = positions[target, 2] + c.OBJECT_HEIGHT_M * c.PX_PER_M if step.relation == "on" else (
-            c.OBJECT_HEIGHT_M * c.PX_PER_M / 2)
-        self._place = np.zeros(3) if point is None else np.append(from_board(point), height / c.PX_PER_M)
+        step, target = executor.step, executor.targets[executor.active]
+        point = step_place(step.relation, positions, executor.movers[executor.active], target,
+                           executor.anchor(positions), self.scene.objects[target].shape if target is not None else None)
+        self._place = np.zeros(3) if point is None else point
 
     def _observation(self) -> dict[str, np.ndarray]:
         count = len(self.scene.objects)

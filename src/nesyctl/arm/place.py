@@ -21,6 +21,7 @@ import numpy as np
 
 from nesyctl.arm import constants as c
 from nesyctl.arm.shapes import footprint_centroid
+from nesyctl.arm.table import from_board
 from nesyctl.scenes import constants as scene
 from nesyctl.scenes import predicates as scene_predicates
 from nesyctl.scenes.program import STACK
@@ -69,6 +70,20 @@ def place_point(relation: str, mover: np.ndarray, anchor: np.ndarray, others: np
     far = np.max(np.abs(candidates - mover), axis=1)
     near = np.linalg.norm(candidates - mover, axis=1)
     return candidates[np.lexsort((near, far))[0]].copy()
+
+
+def step_place(relation: str, board: np.ndarray, mover: int, target: int | None, anchor: np.ndarray,
+               target_shape: str | None = None) -> np.ndarray | None:
+    """A step's place point as the arm aims at it: table (x, y, z) in metres, or None (no feasible point).
+
+    ``board``: every object's (x, y, z) in board px; ``mover`` / ``target``: the step's indices into it; the
+    height is the target's top for ``on``, else half an object's height (resting on the table)."""
+    keep = [k for k in range(len(board)) if k != mover and not (relation == STACK and k == target)]
+    point = place_point(relation, board[mover], anchor, board[keep, :2], target_shape)
+    if point is None:
+        return None
+    height = board[target, 2] / c.PX_PER_M + c.OBJECT_HEIGHT_M if relation == STACK else c.OBJECT_HEIGHT_M / 2
+    return np.append(from_board(point), height)
 
 
 def _deep_enough(relation: str, point: np.ndarray, anchor: np.ndarray) -> bool:

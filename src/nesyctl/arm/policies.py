@@ -21,9 +21,9 @@ import numpy as np
 
 from nesyctl.arm import constants as c
 from nesyctl.arm.expert import HELD_OPENING_M, expert_action
-from nesyctl.arm.place import place_point
+from nesyctl.arm.place import step_place
 from nesyctl.arm.predicates import ArmExecutor
-from nesyctl.arm.program import STACK, ArmProgram, parse_arm_program
+from nesyctl.arm.program import ArmProgram, parse_arm_program
 from nesyctl.arm.table import from_board, to_board
 from nesyctl.errors import BackendTimeoutError, ConfigError
 from nesyctl.policies.base import PolicyStats
@@ -131,16 +131,10 @@ class ArmProgramPolicy(ArmPolicy):
         cached = self._place
         if cached is not None and cached[0] == index and np.linalg.norm(cached[1][:2] - anchor[:2]) < REPLACE_AFTER_PX:
             return cached[2]
-        mover, target = executor.movers[index], executor.targets[index]
-        keep = [k for k in range(len(board)) if k != mover and not (step.relation == STACK and k == target)]
-        point = place_point(step.relation, board[mover], anchor, board[keep, :2],
-                            self.info["objects"][target]["shape"] if target is not None else None)
-        if point is None:
-            self._place = (index, anchor.copy(), None)
-            return None
-        height = board[target, 2] / c.PX_PER_M + c.OBJECT_HEIGHT_M if step.relation == STACK else (
-            c.OBJECT_HEIGHT_M / 2)
-        self._place = (index, anchor.copy(), np.append(from_board(point), height))
+        target = executor.targets[index]
+        shape = self.info["objects"][target]["shape"] if target is not None else None
+        self._place = (index, anchor.copy(), step_place(step.relation, board, executor.movers[index], target,
+                                                        anchor, shape))
         return self._place[2]
 
 
