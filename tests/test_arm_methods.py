@@ -20,7 +20,7 @@ from nesyctl.arm.rollout import run_arm_episode
 from nesyctl.arm.training import DEFAULT_ARM_TRAIN, train_arm_controller
 from nesyctl.cli import main
 from nesyctl.controller.checkpoint import read_header, sha256
-from nesyctl.errors import CheckpointError
+from nesyctl.errors import CheckpointError, ConfigError
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +54,29 @@ def test_the_camera_finds_every_object_within_a_few_millimetres():
             true = info["true_state"]["positions"][:6]
             errors += list(np.linalg.norm(seen - true, axis=1) * 1000)
         assert max(errors) < 5.0 and np.median(errors) < 3.0, errors  # mm; measured median 1.5
+    finally:
+        environment.close()
+
+
+def test_an_object_the_camera_cannot_find_at_reset_is_an_error(monkeypatch):
+    # No scene the env accepts hides an object at reset (objects start apart, every one in view), so a stand-in
+    # camera that misses the first object checks that it is refused rather than taken from the true state.
+    from nesyctl.arm.perception import TablePerception
+
+    locate = TablePerception.locate
+
+    def misses_the_first(self, rgb, depth, previous=None):
+        found = locate(self, rgb, depth, previous)
+        found[0] = np.nan
+        return found
+
+    monkeypatch.setattr(TablePerception, "locate", misses_the_first)
+    environment = ArmPixelsObservation(gym.make(ARM_ENV_ID))
+    try:
+        _, info = environment.env.reset(seed=0)
+        first = f'{info["objects"][0]["color"]}_{info["objects"][0]["shape"]}'
+        with pytest.raises(ConfigError, match=f"cannot find {first} at reset"):
+            environment.reset(seed=0)
     finally:
         environment.close()
 

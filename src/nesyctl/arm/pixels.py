@@ -11,7 +11,8 @@ it, and what shows between the fingers lies lower than its top). An object count
 fingers stop on an object's width with its last estimate at the hand, and while they stay closed on it and
 are not told to open; it then lies between the fingers, at the grip site horizontally (measured on the true
 state: within 1 mm, 0.6 mm std), and rises and falls with the hand. Any other object not seen keeps its last
-estimate. At reset the arm is clear of the view, so every object is seen.
+estimate. At reset the arm is clear of the view, so every object must be seen: one the camera cannot find
+in the first frame (hidden by another, or off the view) is an error, never filled in from the true state.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 from nesyctl.arm import constants as c
 from nesyctl.arm.expert import EMPTY_OPENING_M, HELD_OPENING_M, RELEASE, STALLED_M_S
 from nesyctl.arm.perception import TablePerception
+from nesyctl.errors import ConfigError
 from nesyctl.wrappers.base import copy_observation, with_true_state
 
 CAMERA_PX = 240  # the frame perception reads (measured: 1.5 mm median error, no object confused in 120)
@@ -41,11 +43,13 @@ class ArmPixelsObservation(gym.Wrapper):
         self._hand: np.ndarray | None = None
         self._grip = 0.0  # the last gripper command (positive: opening; the policy's own, so known exactly)
         self._held: int | None = None  # the object the fingers hold
+        self._names: list[str] = []
         self.unseen_steps = 0  # steps on which some object was estimated rather than seen
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         observation, info = self.env.reset(seed=seed, options=options)
         self.perception = TablePerception(info["objects"], self.size)
+        self._names = [f'{o["color"]}_{o["shape"]}' for o in info["objects"]]
         self._estimate = np.full((len(info["objects"]), 3), np.nan)
         self._hand, self._grip, self._held, self.unseen_steps = None, 0.0, None, 0
         return self._observe(observation), with_true_state(info, observation)
@@ -71,8 +75,10 @@ class ArmPixelsObservation(gym.Wrapper):
         under_hand = np.linalg.norm(seen[:, :2] - hand[:2], axis=1) < OCCLUSION_RADIUS_M
         visible = np.isfinite(seen[:, 0]) & ~held & ~under_hand
         self._estimate[visible] = seen[visible]
-        missing = ~np.isfinite(self._estimate[:, 0])
-        self._estimate[missing] = np.asarray(observation["positions"])[: len(seen)][missing]  # never seen: truth
+        missing = [name for name, value in zip(self._names, self._estimate[:, 0], strict=True) if np.isnan(value)]
+        if missing:
+            raise ConfigError(f"the top camera cannot find {', '.join(missing)} at reset (hidden by another object "
+                              "or outside its view); set objects apart on the table, or observe the true state")
         self.unseen_steps += int(np.any(~visible))
         self._hand = hand.copy()
         result = copy_observation(observation)
