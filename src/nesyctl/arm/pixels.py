@@ -43,16 +43,20 @@ class ArmPixelsObservation(gym.Wrapper):
         self._hand: np.ndarray | None = None
         self._grip = 0.0  # the last gripper command (positive: opening; the policy's own, so known exactly)
         self._held: int | None = None  # the object the fingers hold
-        self._names: list[str] = []
         self.unseen_steps = 0  # steps on which some object was estimated rather than seen
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         observation, info = self.env.reset(seed=seed, options=options)
         self.perception = TablePerception(info["objects"], self.size)
-        self._names = [f'{o["color"]}_{o["shape"]}' for o in info["objects"]]
         self._estimate = np.full((len(info["objects"]), 3), np.nan)
         self._hand, self._grip, self._held, self.unseen_steps = None, 0.0, None, 0
-        return self._observe(observation), with_true_state(info, observation)
+        seen = self._observe(observation)
+        missing = [f'{o["color"]}_{o["shape"]}' for o, x in zip(info["objects"], self._estimate[:, 0], strict=True)
+                   if np.isnan(x)]  # later frames keep the last estimate, so only the first can miss one
+        if missing:
+            raise ConfigError(f"the top camera cannot find {', '.join(missing)} at reset (hidden by another object "
+                              "or outside its view); set objects apart on the table, or observe the true state")
+        return seen, with_true_state(info, observation)
 
     def step(self, action):
         observation, reward, terminated, truncated, info = self.env.step(action)
@@ -75,10 +79,6 @@ class ArmPixelsObservation(gym.Wrapper):
         under_hand = np.linalg.norm(seen[:, :2] - hand[:2], axis=1) < OCCLUSION_RADIUS_M
         visible = np.isfinite(seen[:, 0]) & ~held & ~under_hand
         self._estimate[visible] = seen[visible]
-        missing = [name for name, value in zip(self._names, self._estimate[:, 0], strict=True) if np.isnan(value)]
-        if missing:
-            raise ConfigError(f"the top camera cannot find {', '.join(missing)} at reset (hidden by another object "
-                              "or outside its view); set objects apart on the table, or observe the true state")
         self.unseen_steps += int(np.any(~visible))
         self._hand = hand.copy()
         result = copy_observation(observation)
